@@ -1,0 +1,1 @@
+"""empower-rl: empowerment-based intrinsic motivation on TorchRL and Hydra."""

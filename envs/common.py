@@ -1,0 +1,39 @@
+"""Helpers shared by every task of the suite: the extrinsic state and action checks."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from gymnasium_robotics.utils import rotations
+
+OBJECT_STATE_DIM = 12
+
+
+def object_state(model: mujoco.MjModel, data: mujoco.MjData, site: str, dt: float) -> np.ndarray:
+    """The paper's extrinsic state s^ex of one object, in the world frame.
+
+    Layout (12,): position (3, m), XYZ Euler rotation (3, rad), linear velocity (3) and
+    angular velocity (3), both multiplied by the control step ``dt`` as gymnasium-robotics
+    does for Fetch (units m/step and rad/step, which keeps all twelve entries on one scale).
+    Unlike the Fetch observation, the velocity is the object's own, never relative to the
+    gripper, so robot motion alone never changes it.
+    """
+    site_id = model.site(site).id
+    vel = np.zeros(6)  # [angular, linear], world frame (flg_local=0)
+    mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site_id, vel, 0)
+    pos = data.site_xpos[site_id]
+    rot = rotations.mat2euler(data.site_xmat[site_id].reshape(3, 3))
+    return np.concatenate([pos, rot, vel[3:] * dt, vel[:3] * dt])
+
+
+def check_action(task: str, action: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """Return ``action`` as a float array, or raise a one-line error naming the task.
+
+    Nothing non-finite, and nothing of the wrong shape, reaches the simulator.
+    """
+    action = np.asarray(action, dtype=np.float64)
+    if action.shape != tuple(shape):
+        raise ValueError(f"{task}: action has shape {action.shape}; expected {tuple(shape)}")
+    if not np.all(np.isfinite(action)):
+        raise ValueError(f"{task}: action {action.tolist()} has NaN or inf; expected finite values")
+    return action

@@ -1,0 +1,78 @@
+"""Fetch pick-and-place with the paper's 0/1 sparse reward and an extrinsic ``object_state``.
+
+Builds on gymnasium-robotics' ``FetchPickAndPlace-v4`` (same model, action, 25-D
+observation, goal sampling); what changes:
+
+- reward: 1 when the object is within ``distance_threshold`` (0.05 m) of the goal, else 0
+  (the paper's "Extrinsic Task Rewards"; gymnasium-robotics gives -1/0). ``compute_reward``
+  follows, so HER relabelling gets the same reward for a substituted goal.
+- observation dict gains ``object_state`` (12,), see :func:`envs.common.object_state`.
+- ``info`` carries ``is_success``, ``object_height`` (m above its resting height) and
+  ``grasp`` (both fingers touch the object).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium_robotics.envs.fetch.pick_and_place import MujocoFetchPickAndPlaceEnv
+
+from envs.common import OBJECT_STATE_DIM, check_action, object_state
+
+TASK_ID = "EmpowerRL/FetchPickAndPlace-v0"
+MAX_EPISODE_STEPS = 50
+
+
+class FetchPickAndPlaceEnv(MujocoFetchPickAndPlaceEnv):
+    """FetchPickAndPlace-v4 with the paper's reward and the empower-rl key contract."""
+
+    def __init__(self, distance_threshold: float = 0.05, **kwargs):
+        super().__init__(reward_type="sparse", **kwargs)
+        self.distance_threshold = distance_threshold
+        self.observation_space = spaces.Dict(
+            {
+                **self.observation_space.spaces,
+                "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIM,), np.float64),
+            }
+        )
+        self._finger_geoms = None
+
+    def compute_reward(self, achieved_goal, goal, info):
+        d = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(goal), axis=-1)
+        return (d <= self.distance_threshold).astype(np.float32)
+
+    def step(self, action):
+        action = check_action(TASK_ID, action, self.action_space.shape)
+        obs, reward, terminated, truncated, info = super().step(action)
+        info.update(self._diagnostics())
+        return obs, reward, terminated, truncated, info
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = super().reset(seed=seed, options=options)
+        info.update(self._diagnostics())
+        return obs, info
+
+    def _get_obs(self):
+        obs = super()._get_obs()
+        obs["object_state"] = object_state(self.model, self.data, "object0", self.dt)
+        return obs
+
+    def _diagnostics(self) -> dict:
+        height = float(self.data.site("object0").xpos[2] - self.height_offset)
+        return {"object_height": height, "grasp": self._grasp()}
+
+    def _grasp(self) -> bool:
+        if self._finger_geoms is None:
+            body = self.model.body
+            fingers = {body("robot0:r_gripper_finger_link").id, body("robot0:l_gripper_finger_link").id}
+            self._finger_geoms = (
+                {g for g in range(self.model.ngeom) if self.model.geom_bodyid[g] in fingers},
+                self.model.body("object0").id,
+            )
+        finger_geoms, obj = self._finger_geoms
+        touching = set()
+        for c in self.data.contact[: self.data.ncon]:
+            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if a in finger_geoms and self.model.geom_bodyid[b] == obj:
+                    touching.add(self.model.geom_bodyid[a])
+        return len(touching) == 2
