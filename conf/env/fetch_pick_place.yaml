@@ -1,0 +1,10 @@
+# Fetch pick-and-place (gymnasium-robotics FetchPickAndPlace-v4 with the paper's 0/1 reward).
+name: fetch_pick_place
+task: EmpowerRL/FetchPickAndPlace-v0
+num_envs: 60              # the paper's parallel Fetch envs
+max_episode_steps: 50
+kwargs: {}                # constructor keywords of the task
+policy_keys: [observation, desired_goal]   # what the policy and critic read
+info_keys: [is_success, object_height, grasp]
+success_key: is_success
+goal_conditioned: true    # carries desired_goal/achieved_goal (HER applies)
