@@ -49,6 +49,7 @@ class FetchPickAndPlaceEnv(MujocoFetchPickAndPlaceEnv):
 
     def reset(self, *, seed=None, options=None):
         obs, info = super().reset(seed=seed, options=options)
+        info["is_success"] = np.float32(self._is_success(obs["achieved_goal"], self.goal))
         info.update(self._diagnostics())
         return obs, info
 
@@ -58,8 +59,9 @@ class FetchPickAndPlaceEnv(MujocoFetchPickAndPlaceEnv):
         return obs
 
     def _diagnostics(self) -> dict:
-        height = float(self.data.site("object0").xpos[2] - self.height_offset)
-        return {"object_height": height, "grasp": self._grasp()}
+        # numpy scalars, not Python ones: TorchRL's info reader reads ``.dtype``.
+        height = np.float32(self.data.site("object0").xpos[2] - self.height_offset)
+        return {"object_height": height, "grasp": np.bool_(self._grasp())}
 
     def _grasp(self) -> bool:
         if self._finger_geoms is None:

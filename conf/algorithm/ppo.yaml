@@ -1,0 +1,12 @@
+# PPO with the paper's settings (appendix "Experiment Details").
+_target_: empower_rl.algorithms.ppo.PPO
+hidden: [128, 64, 32]     # policy and value MLPs
+lr: 2.0e-4
+gamma: 0.99
+lmbda: 0.95
+clip_epsilon: 0.2
+epochs: 10                # passes over each collected batch
+minibatch_size: 1000
+entropy_coeff: 1.0e-3
+critic_coeff: 0.5
+max_grad_norm: 1.0

@@ -1,0 +1,2 @@
+_target_: empower_rl.bounds.JSDBound
+_partial_: true

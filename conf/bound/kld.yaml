@@ -1,0 +1,2 @@
+_target_: empower_rl.bounds.KLDBound
+_partial_: true

@@ -1,0 +1,2 @@
+_target_: empower_rl.bounds.VLBBound
+_partial_: true

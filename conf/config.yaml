@@ -1,0 +1,24 @@
+# empower-rl: one run = algorithm x reward x env x bound (DESIGN.md). Override any of them:
+#   python train.py reward=empowerment_icm env=pr2_box bound=vlb
+defaults:
+  - algorithm: ppo
+  - reward: none
+  - env: fetch_pick_place
+  - bound: jsd            # used by the empowerment rewards only; envs may pick their own
+  - logger: wandb         # CSV is always written; wandb runs offline
+  - collector: default
+  - _self_
+  - experiment: null      # a named run or sweep: experiment=smoke, experiment=<figure>
+
+seed: 0                   # env resets, network init and action sampling
+device: cpu               # where the networks train (collector envs always step on CPU)
+resume: null              # a run directory or checkpoint .pt to continue from
+checkpoint_every_frames: 100000
+progress: true            # the console progress bar
+
+hydra:
+  run:
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}
+    subdir: ${hydra.job.num}

@@ -1,0 +1,145 @@
+"""PPO with the paper's settings, from TorchRL pieces.
+
+Policy and value networks are MLPs with (128, 64, 32) hidden units; gamma 0.99, GAE lambda
+0.95, Adam lr 2e-4, clipped objective (appendix "Experiment Details"). The policy is a
+``ProbabilisticActor`` over a ``TanhNormal`` bounded by the action spec; it records
+``action_log_prob``, ``loc`` and ``scale`` at collection time (the empowerment bounds read them).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import NormalParamExtractor, TensorDictModule, TensorDictSequential
+from torch import nn
+from torchrl.data import Composite, TensorSpec
+from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
+
+
+def _in_features(observation_spec: Composite, keys: Sequence[str]) -> int:
+    missing = [k for k in keys if k not in observation_spec.keys(True)]
+    if missing:
+        raise KeyError(
+            f"env.policy_keys: {missing} not in the env's observation; it has "
+            f"{sorted(str(k) for k in observation_spec.keys())}"
+        )
+    return sum(observation_spec[k].shape[-1] for k in keys)
+
+
+# metric name -> ClipPPOLoss output key
+_LOGGED = {
+    "loss/policy": "loss_objective",
+    "loss/value": "loss_critic",
+    "loss/entropy": "loss_entropy",
+    "train/entropy": "entropy",
+    "train/kl_approx": "kl_approx",
+    "train/clip_fraction": "clip_fraction",
+}
+
+
+class PPO(nn.Module):
+    """Clipped PPO (Schulman et al. 2017) over batches ``[num_envs, T]`` from a collector.
+
+    Args:
+        observation_spec, action_spec: the env's specs (shapes are read from them).
+        policy_keys: observation entries concatenated as the actor's and critic's input.
+        hidden: hidden units of both MLPs.
+        lr, gamma, lmbda, clip_epsilon: the paper's PPO settings.
+        epochs, minibatch_size: passes over each batch and SGD minibatch size.
+        entropy_coeff, critic_coeff, max_grad_norm: usual PPO knobs.
+
+    Example:
+        >>> from empower_rl.envs import make_env  # doctest: +SKIP
+        >>> env = make_env(cfg.env, num_envs=2)  # doctest: +SKIP
+        >>> ppo = PPO(observation_spec=env.observation_spec, action_spec=env.action_spec,
+        ...           policy_keys=["observation"])  # doctest: +SKIP
+        >>> ppo.update(env.rollout(50, ppo.policy))  # doctest: +SKIP
+    """
+
+    def __init__(
+        self,
+        *,
+        observation_spec: Composite,
+        action_spec: TensorSpec,
+        policy_keys: Sequence[str] = ("observation",),
+        hidden: Sequence[int] = (128, 64, 32),
+        lr: float = 2e-4,
+        gamma: float = 0.99,
+        lmbda: float = 0.95,
+        clip_epsilon: float = 0.2,
+        epochs: int = 10,
+        minibatch_size: int = 1000,
+        entropy_coeff: float = 1e-3,
+        critic_coeff: float = 0.5,
+        max_grad_norm: float = 1.0,
+        device: str | torch.device = "cpu",
+    ) -> None:
+        super().__init__()
+        keys = list(policy_keys)
+        n_in = _in_features(observation_spec, keys)
+        n_act = action_spec.shape[-1]
+        self.epochs, self.minibatch_size, self.max_grad_norm = epochs, minibatch_size, max_grad_norm
+
+        # torchrl's MLP concatenates its inputs, so several policy keys need no glue
+        actor_net = TensorDictSequential(
+            TensorDictModule(
+                MLP(in_features=n_in, out_features=2 * n_act, num_cells=list(hidden)),
+                in_keys=keys,
+                out_keys=["policy_params"],
+            ),
+            TensorDictModule(NormalParamExtractor(), in_keys=["policy_params"], out_keys=["loc", "scale"]),
+        )
+        self.policy = ProbabilisticActor(
+            actor_net,
+            in_keys=["loc", "scale"],
+            spec=action_spec,
+            distribution_class=TanhNormal,
+            distribution_kwargs={"low": action_spec.space.low, "high": action_spec.space.high},
+            return_log_prob=True,
+        ).to(device)
+        self.critic = ValueOperator(
+            MLP(in_features=n_in, out_features=1, num_cells=list(hidden)), in_keys=keys
+        ).to(device)
+        self.advantage = GAE(gamma=gamma, lmbda=lmbda, value_network=self.critic, average_gae=False)
+        self.loss = ClipPPOLoss(
+            self.policy,
+            self.critic,
+            clip_epsilon=clip_epsilon,
+            entropy_coeff=entropy_coeff,
+            critic_coeff=critic_coeff,
+            loss_critic_type="l2",
+            normalize_advantage=True,
+        )
+        self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=lr)
+
+    def get_extra_state(self) -> dict:
+        return {"optimizer": self.optimizer.state_dict()}
+
+    def set_extra_state(self, state: dict) -> None:
+        self.optimizer.load_state_dict(state["optimizer"])
+
+    def update(self, batch: TensorDictBase) -> dict[str, float]:
+        """PPO epochs over one collected batch ``[num_envs, T]``; returns mean losses."""
+        with torch.no_grad():
+            self.advantage(batch)
+        flat = batch.reshape(-1)
+        sums: dict[str, float] = {}
+        steps = 0
+        for _ in range(self.epochs):
+            for idx in torch.randperm(flat.numel()).split(self.minibatch_size):
+                losses = self.loss(flat[idx])
+                total = losses["loss_objective"] + losses["loss_critic"] + losses["loss_entropy"]
+                self.optimizer.zero_grad()
+                total.backward()
+                grad_norm = nn.utils.clip_grad_norm_(self.loss.parameters(), self.max_grad_norm)
+                self.optimizer.step()
+                for name, key in _LOGGED.items():
+                    if key in losses.keys():
+                        sums[name] = sums.get(name, 0.0) + float(losses[key].detach())
+                sums["train/grad_norm"] = sums.get("train/grad_norm", 0.0) + float(grad_norm)
+                steps += 1
+        return {name: value / steps for name, value in sums.items()}

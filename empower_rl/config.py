@@ -1,0 +1,112 @@
+"""Checks of a composed config, run before anything is written to a run directory.
+
+Every failure is a :class:`ConfigError` whose message is one line naming the key and what
+is accepted; ``train.py`` prints it and exits with status 2.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+
+
+class ConfigError(ValueError):
+    """Bad input: the message names the offending key and the accepted values."""
+
+
+def group_options(group: str, conf_dir: Path = CONF_DIR) -> list[str]:
+    return sorted(p.stem for p in (conf_dir / group).glob("*.yaml"))
+
+
+def check_group_choices(overrides: Iterable[str], conf_dir: Path = CONF_DIR) -> None:
+    """Reject ``group=option`` overrides (sweeps included) whose option has no file."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    groups = {p.name for p in conf_dir.iterdir() if p.is_dir()}
+    for override in OverridesParser.create().parse_overrides(list(overrides)):
+        group = override.key_or_group.lstrip("+~")
+        if group not in groups or override.is_delete():
+            continue
+        values = list(override.sweep_string_iterator()) if override.is_sweep_override() else [override.value()]
+        for value in values:
+            for option in value if isinstance(value, list) else [value]:
+                if str(option) not in group_options(group, conf_dir):
+                    raise ConfigError(
+                        f"{group}={option}: no such {group}; choose one of "
+                        f"{', '.join(group_options(group, conf_dir))}"
+                    )
+
+
+def _positive_int(cfg: DictConfig, key: str) -> int:
+    value = cfg.collector[key]
+    if not isinstance(value, int) or isinstance(value, bool) or value <= 0:
+        raise ConfigError(f"collector.{key}={value}: must be a positive integer")
+    return value
+
+
+def validate(cfg: DictConfig) -> None:
+    """Check the values no schema can: budgets, divisibility, resume paths."""
+    from empower_rl import checkpoint
+
+    total = _positive_int(cfg, "total_frames")
+    num_envs = _positive_int(cfg, "num_envs")
+    workers = _positive_int(cfg, "num_workers")
+    per_batch = _positive_int(cfg, "frames_per_batch")
+    if num_envs % workers:
+        raise ConfigError(
+            f"collector.num_envs={num_envs}: must be divisible by collector.num_workers={workers}"
+        )
+    if per_batch % num_envs:
+        raise ConfigError(
+            f"collector.frames_per_batch={per_batch}: must be a multiple of collector.num_envs={num_envs}"
+        )
+    if total < per_batch:
+        raise ConfigError(
+            f"collector.total_frames={total}: must be at least collector.frames_per_batch={per_batch}"
+        )
+    if cfg.checkpoint_every_frames is not None and cfg.checkpoint_every_frames <= 0:
+        raise ConfigError(
+            f"checkpoint_every_frames={cfg.checkpoint_every_frames}: must be a positive integer or null"
+        )
+    if cfg.resume is not None:
+        checkpoint.resolve(cfg.resume)
+
+
+def check_run_dir(run_dir: str | Path, resume: str | None) -> None:
+    """Refuse to start a fresh run in a directory that already holds one."""
+    from empower_rl import checkpoint
+
+    last = checkpoint.existing(run_dir)
+    if last is not None and resume is None:
+        raise ConfigError(
+            f"hydra.run.dir={run_dir}: already holds a run ({last}); pass resume={run_dir} "
+            "to continue it, or choose another hydra.run.dir"
+        )
+
+
+def preflight(argv: Sequence[str], conf_dir: Path = CONF_DIR) -> None:
+    """Validate the command line before Hydra creates or touches any output directory."""
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException
+    from omegaconf import OmegaConf
+
+    overrides = [a for a in argv if not a.startswith("-")]
+    check_group_choices(overrides, conf_dir)
+    if any(a in ("-m", "--multirun") for a in argv):
+        return  # each job validates its own values; sweeps write fresh directories
+    try:
+        with initialize_config_dir(str(conf_dir), version_base="1.3"):
+            cfg = compose("config", overrides=overrides, return_hydra_config=True)
+    except HydraException as err:
+        raise ConfigError(str(err).strip().splitlines()[0]) from err
+    validate(cfg)
+    try:
+        run_dir = OmegaConf.select(cfg, "hydra.run.dir")
+    except Exception:  # interpolations only Hydra's runtime can resolve: a fresh dir
+        return
+    if run_dir:
+        check_run_dir(run_dir, cfg.resume)

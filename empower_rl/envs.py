@@ -1,0 +1,123 @@
+"""TorchRL environments of the empower-rl task suite.
+
+``make_env(env_cfg, num_envs=...)`` returns a batched TorchRL env of ``num_envs`` copies of a
+gymnasium task, with float32 specs, the task's ``info`` diagnostics as TensorDict entries and
+the extrinsic episode return (``episode_reward``). Build functions are module-level so worker
+processes can pickle them (TORCHRL_NOTES: a lambda builds a throw-away env in the parent).
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import torch
+from torchrl.data import Composite, Unbounded
+from torchrl.envs import (
+    Compose,
+    DoubleToFloat,
+    EnvBase,
+    GymEnv,
+    RewardSum,
+    SerialEnv,
+    StepCounter,
+    TransformedEnv,
+)
+from torchrl.envs.gym_like import default_info_dict_reader
+
+# info entries whose dtype is not float32 (everything else is read as a float32 scalar)
+_INFO_DTYPES = {"grasp": torch.bool, "contact": torch.bool}
+
+
+def make_task(task: str, *, info_keys: Sequence[str] = (), kwargs: Mapping[str, Any] | None = None) -> GymEnv:
+    """One TorchRL ``GymEnv`` of a registered task; ``info_keys`` become TensorDict entries."""
+    import envs  # noqa: F401  (registers the suite in this process, workers included)
+
+    env = GymEnv(task, **dict(kwargs or {}))
+    if info_keys:
+        spec = Composite(
+            {k: Unbounded((), dtype=_INFO_DTYPES.get(k, torch.float32)) for k in info_keys}
+        )
+        env.set_info_dict_reader(default_info_dict_reader(list(info_keys), spec=spec))
+    return env
+
+
+def make_env(
+    env_cfg: Mapping[str, Any],
+    *,
+    num_envs: int,
+    device: str | torch.device = "cpu",
+    seed: int | None = None,
+) -> TransformedEnv:
+    """``num_envs`` copies of ``env_cfg.task`` stepped in this process (a ``SerialEnv``).
+
+    Worker processes of a multi-process collector each call this with their share of the
+    envs. Emits the keys of the DESIGN.md contract (``observation``, ``object_state``, goal
+    keys for goal tasks), ``step_count`` and ``episode_reward`` (the extrinsic return: the
+    env's own reward, before any intrinsic bonus, which is added in the trainer process).
+
+    ``seed`` seeds the envs and this process's torch RNG: a collector worker builds its envs
+    with it, so the policy's action sampling in that worker is reproducible too.
+    """
+    if seed is not None:
+        torch.manual_seed(seed)
+    build = functools.partial(
+        make_task,
+        env_cfg["task"],
+        info_keys=tuple(env_cfg.get("info_keys", ())),
+        kwargs=dict(env_cfg.get("kwargs", {}) or {}),
+    )
+    env = TransformedEnv(
+        SerialEnv(num_envs, build, device=device), Compose(DoubleToFloat(), StepCounter(), RewardSum())
+    )
+    if seed is not None:
+        env.set_seed(seed)
+    return env
+
+
+def make_collector(
+    env_cfg: Mapping[str, Any],
+    policy,
+    *,
+    num_envs: int,
+    num_workers: int,
+    frames_per_batch: int,
+    total_frames: int,
+    seed: int,
+    device: str | torch.device = "cpu",
+):
+    """The collector layout measured fastest on 2 cores: one worker process per core.
+
+    ``num_workers > 1``: a ``MultiSyncCollector`` of ``num_workers`` processes, each stepping
+    ``num_envs / num_workers`` envs in a ``SerialEnv``; batches come back as
+    ``[num_envs, frames_per_batch / num_envs]`` (envs first, then time). ``num_workers == 1``:
+    a plain ``Collector`` stepping all envs in this process.
+    """
+    from torchrl.collectors import Collector, MultiSyncCollector
+
+    per_worker = num_envs // num_workers
+    if num_workers == 1:
+        return Collector(
+            make_env(env_cfg, num_envs=num_envs, seed=seed),
+            policy,
+            frames_per_batch=frames_per_batch,
+            total_frames=total_frames,
+            device=device,
+            storing_device="cpu",
+        )
+    return MultiSyncCollector(
+        [functools.partial(make_env, dict(env_cfg), num_envs=per_worker)] * num_workers,
+        policy,
+        create_env_kwargs=[{"seed": seed + 1000 * i} for i in range(num_workers)],
+        frames_per_batch=frames_per_batch,
+        total_frames=total_frames,
+        cat_results=0,
+        device=device,
+        storing_device="cpu",
+    )
+
+
+def probe_specs(env_cfg: Mapping[str, Any]) -> EnvBase:
+    """A one-env copy whose specs are those of the batched env (less the batch dim)."""
+    return make_env(env_cfg, num_envs=1)

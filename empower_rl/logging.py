@@ -1,0 +1,99 @@
+"""The one module that talks to W&B, CSV and TensorBoard (torchrl.record.loggers).
+
+CSV is always on (``<run dir>/csv/scalars/<metric>.csv``, one ``step,value`` row per log);
+``logger=wandb`` (the default) adds an offline W&B run under ``<run dir>/wandb`` (``wandb
+sync <run dir>/wandb/offline-run-*`` uploads it later), ``logger=tensorboard`` adds event files,
+``logger=csv`` is CSV alone. Metric names are namespaced: ``train/``, ``eval/``,
+``reward/extrinsic``, ``reward/intrinsic/<name>``, ``loss/<name>``, ``perf/frames_per_s``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from torchrl.record.loggers import Logger
+from torchrl.record.loggers.csv import CSVLogger
+from tqdm.auto import tqdm
+
+
+class RunLogger:
+    """Fans metrics out to every configured backend and drives the console progress bar.
+
+    Args:
+        run_dir: the Hydra run directory.
+        backends: extra backends besides CSV: any of ``"wandb"``, ``"tensorboard"``.
+        name: the run's name (W&B run name); ``group``/``tags`` group runs of a sweep.
+        config: the resolved config, logged as hyperparameters.
+        total_frames, start_frame: the frame budget and where a resumed run starts.
+    """
+
+    def __init__(
+        self,
+        run_dir: str | os.PathLike,
+        *,
+        backends: Sequence[str] = (),
+        name: str = "run",
+        project: str = "empower-rl",
+        group: str | None = None,
+        tags: Sequence[str] = (),
+        config: Mapping[str, Any] | None = None,
+        total_frames: int,
+        start_frame: int = 0,
+        progress: bool = True,
+    ) -> None:
+        run_dir = Path(run_dir)
+        self.loggers: list[Logger] = [CSVLogger(exp_name="csv", log_dir=str(run_dir))]
+        for backend in backends:
+            if backend == "wandb":
+                from torchrl.record.loggers.wandb import WandbLogger
+
+                self.loggers.append(
+                    WandbLogger(
+                        exp_name=name,
+                        offline=True,
+                        save_dir=str(run_dir),
+                        project=project,
+                        group=group,
+                        tags=list(tags),
+                        config=dict(config or {}),
+                        log_env_packages=False,
+                    )
+                )
+            elif backend == "tensorboard":
+                from torchrl.record.loggers.tensorboard import TensorboardLogger
+
+                self.loggers.append(TensorboardLogger(exp_name="tensorboard", log_dir=str(run_dir)))
+            else:
+                raise ValueError(f"logger backend {backend!r}: choose from wandb, tensorboard")
+        if config is not None:
+            for logger in self.loggers:
+                if logger.__class__.__name__ != "WandbLogger":  # W&B got it in init
+                    logger.log_hparams(dict(config))
+        self.bar = tqdm(
+            total=total_frames,
+            initial=start_frame,
+            unit="frame",
+            unit_scale=True,
+            dynamic_ncols=True,
+            disable=not progress,
+            desc=name,
+        )
+
+    def log(self, metrics: Mapping[str, float], *, step: int) -> None:
+        """Log ``metrics`` at frame ``step`` to every backend."""
+        for logger in self.loggers:
+            logger.log_metrics(dict(metrics), step=step)
+
+    def advance(self, frames: int, postfix: Mapping[str, float]) -> None:
+        """Move the progress bar (frames done, frames/s and time left come from tqdm)."""
+        self.bar.update(frames)
+        self.bar.set_postfix({k: f"{v:.3g}" for k, v in postfix.items()}, refresh=False)
+
+    def close(self) -> None:
+        self.bar.close()
+        for logger in self.loggers:
+            if logger.__class__.__name__ == "WandbLogger":
+                logger.experiment.finish()

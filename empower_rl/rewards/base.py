@@ -1,0 +1,106 @@
+"""The intrinsic-reward contract (DESIGN.md, "The intrinsic-reward contract").
+
+Every intrinsic reward is an :class:`IntrinsicReward`: a TorchRL ``Transform`` that computes
+its per-step value in one method, :meth:`IntrinsicReward.compute`, and serves both data paths
+with it:
+
+- ``forward(td)`` on a batch of transitions ``[*B]`` holding ``observation``-level keys and a
+  ``"next"`` sub-TensorDict (each collected batch, and each replay-buffer sample, so an
+  off-policy learner recomputes stale rewards with the current networks);
+- ``_step(td, next_td)`` when attached to an env (put reward transforms last in the chain).
+
+It writes ``("next", "intrinsic", <name>)`` (float32, shape ``[*B]``) and declares it in the
+env's observation spec; :meth:`loss` trains its networks and returns named losses;
+:meth:`update` takes one optimizer step on a batch. Optimizer state travels with the module's
+``state_dict`` (``get_extra_state``), so a checkpoint of the reward restores training exactly.
+"""
+
+from __future__ import annotations
+
+import abc
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Composite, Unbounded
+from torchrl.envs import Transform
+
+
+class RewardError(RuntimeError):
+    """An intrinsic reward or its loss went non-finite; training must not go on."""
+
+
+class IntrinsicReward(Transform, abc.ABC):
+    """Base class of every intrinsic reward; subclasses implement ``compute`` and ``loss``."""
+
+    #: the name under ``("next", "intrinsic")`` and in logged metrics
+    name: str = "intrinsic"
+
+    def __init__(self, *, name: str | None = None, lr: float = 1e-3) -> None:
+        super().__init__(in_keys=[], out_keys=[])
+        if name is not None:
+            self.name = name
+        self.lr = lr
+        self._optimizer: torch.optim.Optimizer | None = None
+
+    @property
+    def out_key(self) -> tuple[str, str]:
+        return ("intrinsic", self.name)
+
+    # -- the one reward computation ---------------------------------------------------
+    @abc.abstractmethod
+    def compute(self, td: TensorDictBase) -> torch.Tensor:
+        """The raw reward of each transition of ``td`` (``[*B]``, with ``td["next"]``)."""
+
+    @abc.abstractmethod
+    def loss(self, td: TensorDictBase) -> TensorDict:
+        """Named scalar losses (``loss_<name>`` keys) of its networks on a batch."""
+
+    # -- the two data paths -----------------------------------------------------------
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        with torch.no_grad():
+            value = self.compute(tensordict)
+        tensordict.set(("next", *self.out_key), value.float())
+        return tensordict
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        td = tensordict.empty()
+        td.update(tensordict.exclude("next"))
+        td.set("next", next_tensordict)
+        with torch.no_grad():
+            value = self.compute(td)
+        next_tensordict.set(self.out_key, value.float())
+        return next_tensordict
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        return tensordict_reset
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        observation_spec[self.out_key] = Unbounded(
+            observation_spec.shape, dtype=torch.float32, device=observation_spec.device
+        )
+        return observation_spec
+
+    # -- training ---------------------------------------------------------------------
+    def optimizer(self) -> torch.optim.Optimizer:
+        if self._optimizer is None:
+            self._optimizer = torch.optim.Adam(self.parameters(), lr=self.lr)
+        return self._optimizer
+
+    def update(self, td: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
+        """One optimizer step on ``td``; returns the losses as floats for logging."""
+        losses = self.loss(td)
+        total = sum(losses.values())
+        if not torch.isfinite(total):
+            raise RewardError(f"reward {self.name}: loss is {float(total)} at frame {frames}")
+        opt = self.optimizer()
+        opt.zero_grad()
+        total.backward()
+        opt.step()
+        return {k: float(v) for k, v in losses.items()}
+
+    def get_extra_state(self) -> dict:
+        return {"optimizer": None if self._optimizer is None else self._optimizer.state_dict()}
+
+    def set_extra_state(self, state: dict) -> None:
+        if state.get("optimizer") is not None:
+            self.optimizer().load_state_dict(state["optimizer"])

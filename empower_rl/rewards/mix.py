@@ -1,0 +1,99 @@
+"""``RewardMix``: the one place rewards are normalized, weighted and added (DESIGN.md).
+
+Reads the task reward r^e from ``("next", "reward")`` (or ``("next", "extrinsic_reward")``
+when the batch has been through a mix before, so applying it twice is harmless) and each
+component's raw value from ``("next", "intrinsic", <name>)``; writes
+
+- ``("next", "extrinsic_reward")`` = r^e, the only reward evaluation reports;
+- ``("next", "intrinsic", <name>_norm)`` = the normalized value of each component;
+- ``("next", "intrinsic_reward")`` = r^i = Σ_k w_k · norm_k(r_k);
+- ``("next", "reward")`` = r^e + β r^i, what the algorithm optimizes (β = 0.01 in the paper).
+
+With no components (``reward=none``) r^i = 0 and ``reward`` equals the extrinsic reward.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import torch
+from tensordict import TensorDictBase
+from torch import nn
+from torchrl.data import Composite, Unbounded
+from torchrl.envs import Transform
+
+from empower_rl.rewards.normalize import RunningNorm
+
+
+class RewardMix(Transform):
+    """Normalize, weight and add intrinsic rewards to the extrinsic one.
+
+    Args:
+        names: the intrinsic components to mix, by their ``name``.
+        beta: scale of the intrinsic reward in ``reward = r^e + beta * r^i``.
+        weights: constant weight per component (default 1 each).
+        normalize: divide each component by its running std (see ``normalize.py``).
+
+    Example:
+        >>> from tensordict import TensorDict
+        >>> td = TensorDict({"next": {"reward": torch.ones(4, 1)}}, [4])
+        >>> RewardMix()(td)["next", "reward"].shape
+        torch.Size([4, 1])
+    """
+
+    def __init__(
+        self,
+        names: tuple[str, ...] = (),
+        *,
+        beta: float = 0.01,
+        weights: Mapping[str, float] | None = None,
+        normalize: bool = True,
+    ) -> None:
+        super().__init__(in_keys=[], out_keys=[])
+        self.names = tuple(names)
+        self.beta = beta
+        self.weights = {n: float((weights or {}).get(n, 1.0)) for n in self.names}
+        self.normalize = normalize
+        self.norms = nn.ModuleDict({n: RunningNorm() for n in self.names})
+        #: set by the trainer: fold each batch into the running statistics
+        self.update_stats = False
+
+    def _mix(self, next_td: TensorDictBase) -> TensorDictBase:
+        if "extrinsic_reward" in next_td.keys():
+            extrinsic = next_td.get("extrinsic_reward")
+        else:
+            extrinsic = next_td.get("reward")
+            next_td.set("extrinsic_reward", extrinsic.clone())
+        intrinsic = torch.zeros_like(extrinsic)
+        for name in self.names:
+            raw = next_td.get(("intrinsic", name)).reshape(extrinsic.shape)
+            if self.update_stats:
+                self.norms[name].update(raw)
+            value = self.norms[name].normalize(raw) if self.normalize else raw
+            next_td.set(("intrinsic", f"{name}_norm"), value.reshape(raw.shape[: next_td.ndim]))
+            intrinsic = intrinsic + self.weights[name] * value
+        next_td.set("intrinsic_reward", intrinsic)
+        next_td.set("reward", extrinsic + self.beta * intrinsic)
+        return next_td
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        self._mix(tensordict.get("next"))
+        return tensordict
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        return self._mix(next_tensordict)
+
+    def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        return tensordict_reset
+
+    def transform_observation_spec(self, observation_spec: Composite) -> Composite:
+        # observation entries, not reward entries: a second reward key would make
+        # ``env.reward_key`` ambiguous (TORCHRL_NOTES, RNDTransform)
+        shape, device = observation_spec.shape, observation_spec.device
+        for key in ("extrinsic_reward", "intrinsic_reward"):
+            observation_spec[key] = Unbounded((*shape, 1), dtype=torch.float32, device=device)
+        for name in self.names:
+            observation_spec[("intrinsic", f"{name}_norm")] = Unbounded(
+                observation_spec.shape, dtype=torch.float32, device=observation_spec.device
+            )
+        return observation_spec

@@ -1,0 +1,152 @@
+"""``run(cfg)``: the training loop, read top to bottom like the paper's algorithm.
+
+    collect        a batch [num_envs, T] from the collector's worker processes
+    add rewards    intrinsic rewards and their mix, in this process (DESIGN.md, data flow)
+    update_rewards train the intrinsic-reward networks on the batch
+    update_policy  PPO epochs (or replay-buffer steps) on the mixed reward
+    log            extrinsic return and success (the headline), losses, frames/s
+    checkpoint     every ``checkpoint_every_frames`` and at the end
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDictBase
+
+from empower_rl import checkpoint
+from empower_rl.config import check_run_dir, validate
+from empower_rl.envs import make_collector, probe_specs
+from empower_rl.logging import RunLogger
+
+
+def build(node: DictConfig, **kwargs):
+    """``instantiate`` with call-site objects (specs) that OmegaConf cannot hold."""
+    return instantiate(node, _partial_=True)(**kwargs)
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def episode_metrics(batch: TensorDictBase, success_key: str | None) -> dict[str, float]:
+    """Extrinsic return and success of the episodes that ended in ``batch``."""
+    nxt = batch.get("next")
+    done = nxt.get("done").squeeze(-1)
+    metrics = {"reward/extrinsic": float(nxt.get("extrinsic_reward").mean()),
+               "reward/intrinsic": float(nxt.get("intrinsic_reward").mean())}
+    if "intrinsic" in nxt.keys():
+        for key, value in nxt.get("intrinsic").items():
+            metrics[f"reward/intrinsic/{key}"] = float(value.float().mean())
+    if done.any():
+        metrics["train/episode_return"] = float(nxt.get("episode_reward")[done].mean())
+        metrics["train/episodes"] = float(done.sum())
+        if success_key:
+            metrics["train/success_rate"] = float(nxt.get(success_key)[done].float().mean())
+    return metrics
+
+
+def hydra_choices() -> dict[str, str]:
+    """Hydra's runtime choices per config group ({} outside a Hydra app, e.g. in tests)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return {}
+    return {k: str(v) for k, v in HydraConfig.get().runtime.choices.items() if v is not None}
+
+
+def run_identity(cfg: DictConfig) -> tuple[str, str, list[str]]:
+    """The run's name, W&B group and tags, from Hydra's runtime choices."""
+    choices = hydra_choices()
+    algo, reward = choices.get("algorithm", "ppo"), choices.get("reward", "none")
+    group = cfg.logger.group or choices.get("experiment") or f"{reward}-{cfg.env.name}"
+    tags = [f"{g}:{choices[g]}" for g in ("algorithm", "reward", "env", "bound", "experiment") if g in choices]
+    return f"{algo}-{reward}-{cfg.env.name}-s{cfg.seed}", group, tags + list(cfg.logger.tags)
+
+
+def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, float]:
+    """Train as ``cfg`` says, writing logs and checkpoints into ``run_dir``; return the last
+    metrics. ``run_dir`` defaults to Hydra's output directory."""
+    validate(cfg)
+    run_dir = Path(run_dir or _hydra_run_dir())
+    check_run_dir(run_dir, cfg.resume)
+    seed_everything(cfg.seed)
+    env_cfg = OmegaConf.to_container(cfg.env, resolve=True)
+    specs = probe_specs(env_cfg)
+    reward = build(cfg.reward, observation_spec=specs.observation_spec, action_spec=specs.action_spec)
+    algorithm = build(
+        cfg.algorithm, observation_spec=specs.observation_spec, action_spec=specs.action_spec,
+        policy_keys=env_cfg["policy_keys"], device=cfg.device,
+    )
+    specs.close(raise_if_closed=False)
+    frames = 0
+    if cfg.resume is not None:
+        state = checkpoint.load(cfg.resume)
+        algorithm.load_state_dict(state["algorithm"])
+        reward.load_state_dict(state["reward"])
+        checkpoint.set_rng_state(state["rng"])
+        frames = int(state["frames"])
+
+    def save(name: str = checkpoint.LAST) -> None:
+        checkpoint.save(run_dir, {"algorithm": algorithm.state_dict(), "reward": reward.state_dict(),
+                                  "frames": frames, "rng": checkpoint.rng_state(),
+                                  "config": OmegaConf.to_container(cfg, resolve=True)}, name=name)
+
+    col = cfg.collector
+    name, group, tags = run_identity(cfg)
+    logger = RunLogger(
+        run_dir, backends=list(cfg.logger.backends), name=name, project=cfg.logger.project,
+        group=group, tags=tags, config=OmegaConf.to_container(cfg, resolve=True),
+        total_frames=col.total_frames, start_frame=frames, progress=cfg.progress,
+    )
+    metrics: dict[str, float] = {}
+    if frames >= col.total_frames:
+        logger.close()
+        return metrics
+    collector = make_collector(
+        env_cfg, algorithm.policy, num_envs=col.num_envs, num_workers=col.num_workers,
+        frames_per_batch=col.frames_per_batch, total_frames=col.total_frames - frames,
+        seed=cfg.seed + frames, device=cfg.device,
+    )
+    next_checkpoint = frames + (cfg.checkpoint_every_frames or col.total_frames)
+    tic = time.perf_counter()
+    try:
+        for batch in collector:  # collect
+            batch = reward(batch.to(cfg.device))  # add intrinsic rewards and their mix
+            metrics = reward.update(batch, frames=frames)  # update_rewards
+            metrics.update(algorithm.update(batch))  # update_policy
+            collector.update_policy_weights_()
+            frames += batch.numel()
+            toc = time.perf_counter()
+            metrics.update(episode_metrics(batch, env_cfg.get("success_key")))
+            metrics["perf/frames_per_s"] = batch.numel() / (toc - tic)
+            tic = toc
+            logger.log(metrics, step=frames)  # log
+            logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in
+                                           ("train/episode_return", "train/success_rate") if k in metrics})
+            if frames >= next_checkpoint:  # checkpoint
+                save()
+                next_checkpoint += cfg.checkpoint_every_frames or col.total_frames
+    except KeyboardInterrupt:
+        save()  # an interrupted run keeps every frame it trained on
+        raise
+    finally:
+        collector.shutdown()
+        logger.close()
+    save()
+    return metrics
+
+
+def _hydra_run_dir() -> str:
+    from hydra.core.hydra_config import HydraConfig
+
+    return HydraConfig.get().runtime.output_dir
