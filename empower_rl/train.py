@@ -121,6 +121,7 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
     tic = time.perf_counter()
     try:
         for batch in collector:  # collect
+            collected = time.perf_counter()
             batch = reward(batch.to(cfg.device))  # add intrinsic rewards and their mix
             metrics = reward.update(batch, frames=frames)  # update_rewards
             metrics.update(algorithm.update(batch))  # update_policy
@@ -128,7 +129,8 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
             frames += batch.numel()
             toc = time.perf_counter()
             metrics.update(episode_metrics(batch, env_cfg.get("success_key")))
-            metrics["perf/frames_per_s"] = batch.numel() / (toc - tic)
+            metrics.update({"perf/frames_per_s": batch.numel() / (toc - tic),
+                            "perf/collect_s": collected - tic, "perf/update_s": toc - collected})
             tic = toc
             logger.log(metrics, step=frames)  # log
             logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in

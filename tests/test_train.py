@@ -1,0 +1,144 @@
+"""End-to-end: tiny training runs, checkpoints and resume, seeding, and the command line."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from empower_rl import checkpoint
+from empower_rl.config import ConfigError
+from empower_rl.train import run
+
+from .conftest import ROOT, TINY
+
+
+def scalars(run_dir: Path, name: str) -> list[tuple[int, float]]:
+    rows = (run_dir / "csv" / "scalars" / f"{name}.csv").read_text().split()
+    return [(int(s), float(v)) for s, v in (r.split(",") for r in rows)]
+
+
+@pytest.mark.slow
+def test_tiny_run_trains_logs_and_checkpoints(make_cfg, tmp_path):
+    metrics = run(make_cfg(*TINY), run_dir=tmp_path)
+    assert metrics["perf/frames_per_s"] > 0
+    assert [s for s, _ in scalars(tmp_path, "loss/policy")] == [100, 200]
+    state = checkpoint.load(tmp_path)
+    assert state["frames"] == 200
+    assert {"algorithm", "reward", "rng", "config"} <= state.keys()
+    assert any(k.startswith("policy") for k in state["algorithm"])
+
+
+@pytest.mark.slow
+def test_resume_continues_from_the_checkpoint_frame_counter(make_cfg, tmp_path):
+    first = tmp_path / "first"
+    run(make_cfg(*TINY), run_dir=first)
+    saved = checkpoint.load(first)
+    resumed = tmp_path / "resumed"
+    run(make_cfg(*TINY, "collector.total_frames=400", f"resume={first}"), run_dir=resumed)
+    # only the remaining 200 frames were collected, logged after the checkpoint's counter
+    assert [s for s, _ in scalars(resumed, "loss/policy")] == [300, 400]
+    after = checkpoint.load(resumed)
+    assert after["frames"] == 400
+    # it started from the saved weights, not fresh ones: training moved them from there
+    key = next(k for k in saved["algorithm"] if k.endswith("weight") and "policy" in k)
+    fresh = run_dir_weights(make_cfg, tmp_path / "fresh", key)
+    assert not torch.equal(saved["algorithm"][key], fresh)
+
+
+def run_dir_weights(make_cfg, run_dir, key):
+    run(make_cfg(*TINY, "collector.total_frames=100", "seed=1"), run_dir=run_dir)
+    return checkpoint.load(run_dir)["algorithm"][key]
+
+
+@pytest.mark.slow
+def test_interrupted_run_keeps_a_checkpoint_and_resumes_in_place(make_cfg, tmp_path, monkeypatch):
+    from empower_rl.algorithms.ppo import PPO
+
+    calls = {"n": 0}
+    original = PPO.update
+
+    def update_then_interrupt(self, batch):
+        out = original(self, batch)
+        calls["n"] += 1
+        if calls["n"] == 1:
+            raise KeyboardInterrupt
+        return out
+
+    monkeypatch.setattr(PPO, "update", update_then_interrupt)
+    cfg = make_cfg(*TINY, "collector.total_frames=300", "checkpoint_every_frames=1000")
+    with pytest.raises(KeyboardInterrupt):
+        run(cfg, run_dir=tmp_path)
+    assert checkpoint.load(tmp_path)["frames"] == 0  # interrupted inside the first update
+    monkeypatch.setattr(PPO, "update", original)
+    with pytest.raises(ConfigError, match="already holds a run"):
+        run(cfg, run_dir=tmp_path)  # a fresh run never overwrites it
+    run(make_cfg(*TINY, "collector.total_frames=300", f"resume={tmp_path}"), run_dir=tmp_path)
+    assert checkpoint.load(tmp_path)["frames"] == 300
+    assert [s for s, _ in scalars(tmp_path, "loss/policy")] == [100, 200, 300]
+
+
+@pytest.mark.slow
+def test_same_seed_same_run(make_cfg, tmp_path):
+    a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    run(make_cfg(*TINY, "seed=3"), run_dir=a)
+    run(make_cfg(*TINY, "seed=3"), run_dir=b)
+    run(make_cfg(*TINY, "seed=4"), run_dir=c)
+    wa, wb, wc = (checkpoint.load(d)["algorithm"] for d in (a, b, c))
+    assert all(torch.equal(wa[k], wb[k]) for k in wa if isinstance(wa[k], torch.Tensor))
+    assert not all(torch.equal(wa[k], wc[k]) for k in wa if isinstance(wa[k], torch.Tensor))
+    assert scalars(a, "reward/extrinsic") == scalars(b, "reward/extrinsic")
+
+
+def train(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(ROOT / "train.py"), *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)
+
+
+@pytest.mark.parametrize(
+    "override,message",
+    [
+        ("env=fetch_bx", "env=fetch_bx: no such env; choose one of"),
+        ("algorithm=dqn", "algorithm=dqn: no such algorithm; choose one of"),
+        ("collector.total_frames=0", "collector.total_frames=0: must be a positive integer"),
+        ("collector.total_frames=-100", "collector.total_frames=-100: must be a positive integer"),
+        ("collector.num_envs=5", "collector.num_envs=5: must be divisible by collector.num_workers=2"),
+        ("resume=/no/such/run", "resume=/no/such/run: no such checkpoint"),
+    ],
+)
+def test_bad_input_gets_one_line_and_writes_nothing(tmp_path, override, message):
+    run_dir = tmp_path / "run"
+    result = train(override, f"hydra.run.dir={run_dir}")
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert not run_dir.exists()
+
+
+def test_existing_run_is_never_overwritten(tmp_path):
+    checkpoint.save(tmp_path, {"frames": 7})
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    result = train(f"hydra.run.dir={tmp_path}")
+    assert result.returncode == 2 and "already holds a run" in result.stderr
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
+    assert checkpoint.load(tmp_path)["frames"] == 7
+
+
+@pytest.mark.slow
+def test_command_line_single_run_and_multirun(tmp_path):
+    tiny = [t for t in TINY if not t.startswith("logger")]
+    single = tmp_path / "single"
+    result = train(*tiny, "logger=wandb", f"hydra.run.dir={single}")
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert (single / "csv" / "scalars" / "train" / "episode_return.csv").exists()
+    assert list((single / "wandb").glob("offline-run-*")), "no offline W&B run"
+    assert (single / ".hydra" / "config.yaml").exists()
+
+    sweep = tmp_path / "sweep"
+    result = train("-m", *tiny, "seed=0,1", f"hydra.sweep.dir={sweep}")
+    assert result.returncode == 0, result.stderr[-2000:]
+    for job in ("0", "1"):
+        assert checkpoint.load(sweep / job)["frames"] == 200
