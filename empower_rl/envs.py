@@ -95,6 +95,7 @@ def make_collector(
     a plain ``Collector`` stepping all envs in this process.
     """
     from torchrl.collectors import Collector, MultiSyncCollector
+    from torchrl.weight_update import SharedMemWeightSyncScheme
 
     per_worker = num_envs // num_workers
     if num_workers == 1:
@@ -113,6 +114,8 @@ def make_collector(
         frames_per_batch=frames_per_batch,
         total_frames=total_frames,
         cat_results=0,
+        # workers copy the weights at update_policy_weights_(), never mid-update
+        weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)},
         device=device,
         storing_device="cpu",
     )
