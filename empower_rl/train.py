@@ -22,9 +22,10 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 
 from empower_rl import checkpoint
-from empower_rl.config import check_run_dir, validate
+from empower_rl.config import ConfigError, check_run_dir, validate
 from empower_rl.envs import make_collector, probe_specs
 from empower_rl.logging import RunLogger
+from empower_rl.rewards import MissingKeyError
 
 
 def build(node: DictConfig, **kwargs):
@@ -47,6 +48,10 @@ def episode_metrics(batch: TensorDictBase, success_key: str | None) -> dict[str,
     if "intrinsic" in nxt.keys():
         for key, value in nxt.get("intrinsic").items():
             metrics[f"reward/intrinsic/{key}"] = float(value.float().mean())
+    if "object_state" in batch.keys():
+        # how much interaction data the empowerment network gets: steps where the object moved
+        step = nxt.get("object_state")[..., :3] - batch.get("object_state")[..., :3]
+        metrics["train/object_moved_fraction"] = float((step.norm(dim=-1) > 1e-3).float().mean())
     if done.any():
         metrics["train/episode_return"] = float(nxt.get("episode_reward")[done].mean())
         metrics["train/episodes"] = float(done.sum())
@@ -64,12 +69,19 @@ def hydra_choices() -> dict[str, str]:
     return {k: str(v) for k, v in HydraConfig.get().runtime.choices.items() if v is not None}
 
 
+def bound_used(cfg: DictConfig) -> bool:
+    """Whether the reward reads ``bound`` (its config interpolates ``${bound}``)."""
+    return "${bound}" in OmegaConf.to_yaml(cfg.reward, resolve=False)
+
+
 def run_identity(cfg: DictConfig) -> tuple[str, str, list[str]]:
     """The run's name, W&B group and tags, from Hydra's runtime choices."""
     choices = hydra_choices()
     algo, reward = choices.get("algorithm", "ppo"), choices.get("reward", "none")
     group = cfg.logger.group or choices.get("experiment") or f"{reward}-{cfg.env.name}"
     tags = [f"{g}:{choices[g]}" for g in ("algorithm", "reward", "env", "bound", "experiment") if g in choices]
+    if not bound_used(cfg):  # sweeps cross bound with every reward; say which runs ignore it
+        tags = [t if not t.startswith("bound:") else f"{t}(unused)" for t in tags]
     return f"{algo}-{reward}-{cfg.env.name}-s{cfg.seed}", group, tags + list(cfg.logger.tags)
 
 
@@ -82,7 +94,10 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
     seed_everything(cfg.seed)
     env_cfg = OmegaConf.to_container(cfg.env, resolve=True)
     specs = probe_specs(env_cfg)
-    reward = build(cfg.reward, observation_spec=specs.observation_spec, action_spec=specs.action_spec)
+    try:
+        reward = build(cfg.reward, observation_spec=specs.observation_spec, action_spec=specs.action_spec)
+    except MissingKeyError as err:
+        raise ConfigError(f"env={cfg.env.name} (task {cfg.env.task}): {err}") from err
     algorithm = build(
         cfg.algorithm, observation_spec=specs.observation_spec, action_spec=specs.action_spec,
         policy_keys=env_cfg["policy_keys"], device=cfg.device,
@@ -105,7 +120,7 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
     name, group, tags = run_identity(cfg)
     logger = RunLogger(
         run_dir, backends=list(cfg.logger.backends), name=name, project=cfg.logger.project,
-        group=group, tags=tags, config=OmegaConf.to_container(cfg, resolve=True),
+        group=group, tags=tags, config={**OmegaConf.to_container(cfg, resolve=True), "bound_used": bound_used(cfg)},
         total_frames=col.total_frames, start_frame=frames, progress=cfg.progress,
     )
     metrics: dict[str, float] = {}
@@ -122,7 +137,7 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
     try:
         for batch in collector:  # collect
             collected = time.perf_counter()
-            batch = reward(batch.to(cfg.device))  # add intrinsic rewards and their mix
+            batch = reward.apply(batch.to(cfg.device), frames=frames)  # intrinsic rewards, mixed
             metrics = reward.update(batch, frames=frames)  # update_rewards
             metrics.update(algorithm.update(batch))  # update_policy
             collector.update_policy_weights_()

@@ -64,17 +64,15 @@ class FetchPickAndPlaceEnv(MujocoFetchPickAndPlaceEnv):
         return {"object_height": height, "grasp": np.bool_(self._grasp())}
 
     def _grasp(self) -> bool:
+        """Both finger bodies touch the object (contact pairs read as arrays: this runs
+        every step, and a Python loop over ``data.contact`` cost more than the obs)."""
         if self._finger_geoms is None:
             body = self.model.body
-            fingers = {body("robot0:r_gripper_finger_link").id, body("robot0:l_gripper_finger_link").id}
-            self._finger_geoms = (
-                {g for g in range(self.model.ngeom) if self.model.geom_bodyid[g] in fingers},
-                self.model.body("object0").id,
-            )
-        finger_geoms, obj = self._finger_geoms
-        touching = set()
-        for c in self.data.contact[: self.data.ncon]:
-            for a, b in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
-                if a in finger_geoms and self.model.geom_bodyid[b] == obj:
-                    touching.add(self.model.geom_bodyid[a])
-        return len(touching) == 2
+            fingers = [body("robot0:r_gripper_finger_link").id, body("robot0:l_gripper_finger_link").id]
+            self._finger_geoms = (np.asarray(fingers), self.model.body("object0").id)
+        fingers, obj = self._finger_geoms
+        if self.data.ncon == 0:
+            return False
+        pairs = self.model.geom_bodyid[self.data.contact.geom[: self.data.ncon]]  # [ncon, 2] bodies
+        partners = pairs[:, ::-1][pairs == obj]  # the body on the other side of each object contact
+        return bool((partners == fingers[0]).any() and (partners == fingers[1]).any())

@@ -1,5 +1,6 @@
 # The extrinsic task reward alone (RewardMix still writes extrinsic_reward and reward).
 _target_: empower_rl.rewards.make_reward
 components: {}
-beta: 0.01
-normalize: true
+beta: 0.01                # r = r^e + beta * r^i (the paper's 0.01)
+normalize: true           # divide each intrinsic reward by its running std (rewards/normalize.py)
+adaptive: null            # the paper's adaptive ICM/empowerment weights (reward=empowerment_icm)

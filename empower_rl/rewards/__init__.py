@@ -9,14 +9,15 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 
+import torch
 from tensordict import TensorDictBase
 from torchrl.data import Composite
 from torchrl.envs import Compose
 
-from empower_rl.rewards.base import IntrinsicReward, RewardError
+from empower_rl.rewards.base import IntrinsicReward, MissingKeyError, RewardError
 from empower_rl.rewards.mix import RewardMix
 
-__all__ = ["IntrinsicReward", "RewardError", "RewardMix", "RewardModule", "make_reward"]
+__all__ = ["IntrinsicReward", "MissingKeyError", "RewardError", "RewardMix", "RewardModule", "make_reward"]
 
 
 class RewardModule(Compose):
@@ -29,13 +30,22 @@ class RewardModule(Compose):
         self.components = list(components)
         self.mix = mix
 
-    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        # the trainer-side path: statistics follow every collected batch exactly once
+    def apply(self, batch: TensorDictBase, *, frames: int = 0) -> TensorDictBase:
+        """The trainer's path: rewards on a collected batch, statistics updated once per
+        batch, and a :class:`RewardError` naming the reward if any value is not finite."""
         self.mix.update_stats = True
         try:
-            return super().forward(tensordict)
+            batch = self(batch)
         finally:
             self.mix.update_stats = False
+        for component in self.components:
+            value = batch.get(("next", *component.out_key))
+            if not torch.isfinite(value).all():
+                raise RewardError(
+                    f"reward {component.name}: {int((~torch.isfinite(value)).sum())} non-finite "
+                    f"values at frame {frames}; stopping before training on them"
+                )
+        return batch
 
     def update(self, batch: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
         metrics: dict[str, float] = {}
@@ -53,11 +63,13 @@ def make_reward(
     beta: float = 0.01,
     weights: Mapping[str, float] | None = None,
     normalize: bool = True,
+    adaptive: Mapping[str, float | str] | None = None,
 ) -> RewardModule:
     """Build the reward pipeline; ``components`` maps a name to a partial of its class."""
     built = [
         factory(name=name, observation_spec=observation_spec, action_spec=action_spec)
         for name, factory in (components or {}).items()
     ]
-    mix = RewardMix(tuple(c.name for c in built), beta=beta, weights=weights, normalize=normalize)
+    mix = RewardMix(tuple(c.name for c in built), beta=beta, weights=weights, normalize=normalize,
+                    adaptive=adaptive)
     return RewardModule(built, mix)

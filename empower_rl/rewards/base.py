@@ -29,6 +29,21 @@ class RewardError(RuntimeError):
     """An intrinsic reward or its loss went non-finite; training must not go on."""
 
 
+class MissingKeyError(KeyError):
+    """The env does not emit a key an intrinsic reward reads."""
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+def require_key(observation_spec: Composite, key: str, reward: str):
+    """The spec of ``key``, or a one-line error naming the reward and the missing key."""
+    if observation_spec is None or key not in observation_spec.keys(True):
+        have = sorted(str(k) for k in (observation_spec.keys() if observation_spec is not None else []))
+        raise MissingKeyError(f"reward {reward} reads {key!r}, which the env does not emit (it has {have})")
+    return observation_spec[key]
+
+
 class IntrinsicReward(Transform, abc.ABC):
     """Base class of every intrinsic reward; subclasses implement ``compute`` and ``loss``."""
 
@@ -96,7 +111,7 @@ class IntrinsicReward(Transform, abc.ABC):
         opt.zero_grad()
         total.backward()
         opt.step()
-        return {k: float(v) for k, v in losses.items()}
+        return {k: float(v.detach()) for k, v in losses.items()}
 
     def get_extra_state(self) -> dict:
         return {"optimizer": None if self._optimizer is None else self._optimizer.state_dict()}

@@ -7,9 +7,20 @@ component's raw value from ``("next", "intrinsic", <name>)``; writes
 - ``("next", "extrinsic_reward")`` = r^e, the only reward evaluation reports;
 - ``("next", "intrinsic", <name>_norm)`` = the normalized value of each component;
 - ``("next", "intrinsic_reward")`` = r^i = Σ_k w_k · norm_k(r_k);
+- ``("next", "intrinsic", "w_icm")`` with the adaptive weighting, the ICM weight per step.
 - ``("next", "reward")`` = r^e + β r^i, what the algorithm optimizes (β = 0.01 in the paper).
 
 With no components (``reward=none``) r^i = 0 and ``reward`` equals the extrinsic reward.
+
+Weights are constant, or the paper's adaptive Empowerment+ICM weights (appendix,
+"Empowerment Implementation"):
+
+    w_icm = 0.5 (1 − tanh(slope (r̄_icm − threshold))),   w_emp = 1 − w_icm,
+
+slope 200 and threshold 0.12, where r̄_icm is the *raw* ICM reward averaged over all parallel
+envs at that time step: over every batch dim but the last (time) of a collected
+``[num_envs, T]`` batch, over the batch of an env step ``[num_envs]``, and over the whole
+sample of a flat replay batch ``[N]`` (there the envs and steps are mixed).
 """
 
 from __future__ import annotations
@@ -33,6 +44,8 @@ class RewardMix(Transform):
         beta: scale of the intrinsic reward in ``reward = r^e + beta * r^i``.
         weights: constant weight per component (default 1 each).
         normalize: divide each component by its running std (see ``normalize.py``).
+        adaptive: ``{"icm": <name>, "empowerment": <name>, "threshold": 0.12, "slope": 200}``
+            for the paper's adaptive weights (the two names' constant weights are ignored).
 
     Example:
         >>> from tensordict import TensorDict
@@ -48,8 +61,14 @@ class RewardMix(Transform):
         beta: float = 0.01,
         weights: Mapping[str, float] | None = None,
         normalize: bool = True,
+        adaptive: Mapping[str, float | str] | None = None,
     ) -> None:
         super().__init__(in_keys=[], out_keys=[])
+        if adaptive is not None:
+            missing = [adaptive[k] for k in ("icm", "empowerment") if adaptive.get(k) not in names]
+            if missing:
+                raise ValueError(f"reward.adaptive names {missing}, which are not among the components {list(names)}")
+        self.adaptive = dict(adaptive) if adaptive is not None else None
         self.names = tuple(names)
         self.beta = beta
         self.weights = {n: float((weights or {}).get(n, 1.0)) for n in self.names}
@@ -65,16 +84,28 @@ class RewardMix(Transform):
             extrinsic = next_td.get("reward")
             next_td.set("extrinsic_reward", extrinsic.clone())
         intrinsic = torch.zeros_like(extrinsic)
+        weights = self._weights(next_td, extrinsic.shape)
         for name in self.names:
             raw = next_td.get(("intrinsic", name)).reshape(extrinsic.shape)
             if self.update_stats:
                 self.norms[name].update(raw)
             value = self.norms[name].normalize(raw) if self.normalize else raw
             next_td.set(("intrinsic", f"{name}_norm"), value.reshape(raw.shape[: next_td.ndim]))
-            intrinsic = intrinsic + self.weights[name] * value
+            intrinsic = intrinsic + weights[name] * value
         next_td.set("intrinsic_reward", intrinsic)
         next_td.set("reward", extrinsic + self.beta * intrinsic)
         return next_td
+
+    def _weights(self, next_td: TensorDictBase, shape: torch.Size) -> dict[str, torch.Tensor | float]:
+        if self.adaptive is None:
+            return self.weights
+        icm, emp = self.adaptive["icm"], self.adaptive["empowerment"]
+        raw = next_td.get(("intrinsic", icm))
+        dims = tuple(range(raw.ndim - 1)) if raw.ndim >= 2 else tuple(range(raw.ndim))
+        mean_icm = raw.mean(dim=dims, keepdim=True).expand_as(raw) if dims else raw
+        w_icm = 0.5 * (1 - torch.tanh(self.adaptive.get("slope", 200.0) * (mean_icm - self.adaptive.get("threshold", 0.12))))
+        next_td.set(("intrinsic", "w_icm"), w_icm)
+        return {**self.weights, icm: w_icm.reshape(shape), emp: (1 - w_icm).reshape(shape)}
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         self._mix(tensordict.get("next"))
@@ -92,8 +123,9 @@ class RewardMix(Transform):
         shape, device = observation_spec.shape, observation_spec.device
         for key in ("extrinsic_reward", "intrinsic_reward"):
             observation_spec[key] = Unbounded((*shape, 1), dtype=torch.float32, device=device)
-        for name in self.names:
-            observation_spec[("intrinsic", f"{name}_norm")] = Unbounded(
+        names = [f"{n}_norm" for n in self.names] + (["w_icm"] if self.adaptive else [])
+        for name in names:
+            observation_spec[("intrinsic", name)] = Unbounded(
                 observation_spec.shape, dtype=torch.float32, device=observation_spec.device
             )
         return observation_spec

@@ -1,0 +1,12 @@
+# Empowerment I(a_t; s^ex_{t+1} | s_t) from the bound chosen with bound=vlb|kld|jsd.
+defaults:
+  - none
+  - _self_
+components:
+  empowerment:
+    _target_: empower_rl.rewards.empowerment.EmpowermentReward
+    _partial_: true
+    bound: ${bound}
+    negatives: 1          # policy samples per transition for the critic bounds
+    state_keys: [observation]
+    lr: 3.0e-4

@@ -1,0 +1,11 @@
+# The paper's method: empowerment and ICM, normalized, mixed by the adaptive weights
+# w_icm = 0.5 (1 - tanh(slope (mean_envs r_icm - threshold))), w_emp = 1 - w_icm; r = r^e + 0.01 r^i.
+defaults:
+  - icm
+  - empowerment
+  - _self_
+adaptive:
+  icm: icm
+  empowerment: empowerment
+  threshold: 0.12
+  slope: 200.0

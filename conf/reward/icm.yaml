@@ -1,0 +1,10 @@
+# ICM forward-model curiosity on object_state; r = r^e + 0.01 * normalized r^icm.
+defaults:
+  - none
+  - _self_
+components:
+  icm:
+    _target_: empower_rl.rewards.icm.ICMReward
+    _partial_: true
+    hidden: [256]
+    lr: 1.0e-3
