@@ -11,9 +11,10 @@ import hydra
 from omegaconf import DictConfig
 
 from empower_rl.config import ConfigError, preflight
+from empower_rl.rewards import RewardError
 
 
-def fail(err: ConfigError) -> None:
+def fail(err: Exception) -> None:
     print(f"error: {err}", file=sys.stderr)
     sys.exit(2)
 
@@ -24,7 +25,7 @@ def main(cfg: DictConfig) -> None:
 
     try:
         run(cfg)
-    except ConfigError as err:
+    except (ConfigError, RewardError) as err:
         fail(err)
 
 

@@ -87,6 +87,8 @@ class IntrinsicReward(Transform, abc.ABC):
         return next_tensordict
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        # an observation entry exists at reset too: no transition yet, so no reward
+        tensordict_reset.set(self.out_key, torch.zeros(tensordict_reset.shape, device=tensordict_reset.device))
         return tensordict_reset
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:

@@ -115,7 +115,16 @@ class RewardMix(Transform):
         return self._mix(next_tensordict)
 
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
+        # observation entries exist at reset too, before any transition: zeros
+        shape, device = tensordict_reset.shape, tensordict_reset.device
+        for key in ("extrinsic_reward", "intrinsic_reward"):
+            tensordict_reset.set(key, torch.zeros((*shape, 1), device=device))
+        for key in self._per_step_keys():
+            tensordict_reset.set(("intrinsic", key), torch.zeros(shape, device=device))
         return tensordict_reset
+
+    def _per_step_keys(self) -> list[str]:
+        return [f"{n}_norm" for n in self.names] + (["w_icm"] if self.adaptive else [])
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
         # observation entries, not reward entries: a second reward key would make
@@ -123,8 +132,7 @@ class RewardMix(Transform):
         shape, device = observation_spec.shape, observation_spec.device
         for key in ("extrinsic_reward", "intrinsic_reward"):
             observation_spec[key] = Unbounded((*shape, 1), dtype=torch.float32, device=device)
-        names = [f"{n}_norm" for n in self.names] + (["w_icm"] if self.adaptive else [])
-        for name in names:
+        for name in self._per_step_keys():
             observation_spec[("intrinsic", name)] = Unbounded(
                 observation_spec.shape, dtype=torch.float32, device=observation_spec.device
             )

@@ -1,0 +1,205 @@
+"""The intrinsic-reward contract every reward passes, and properties of each reward."""
+
+from __future__ import annotations
+
+import functools
+
+import pytest
+import torch
+from omegaconf import OmegaConf
+from tensordict import TensorDict
+from torchrl.data import Bounded, Composite, Unbounded
+from torchrl.envs import Compose, DoubleToFloat, ParallelEnv, TransformedEnv
+from torchrl.envs.utils import check_env_specs
+
+from empower_rl.envs import make_env, make_task
+from empower_rl.rewards import RewardError, RewardMix, make_reward
+from empower_rl.rewards.disagreement import DisagreementReward
+from empower_rl.rewards.icm import ICMReward
+from empower_rl.rewards.rnd import RNDReward
+from empower_rl.train import build
+
+from .conftest import CONF
+
+ENV_CFG = OmegaConf.to_container(OmegaConf.load(CONF / "env" / "fetch_pick_place.yaml"))
+# (reward option, bound option) pairs: every component under the contract
+COMPONENTS = [("icm", "jsd"), ("disagreement", "jsd"), ("rnd", "jsd"),
+              ("empowerment", "vlb"), ("empowerment", "kld"), ("empowerment", "jsd")]
+
+
+def component(make_cfg, reward: str, bound: str, env):
+    cfg = make_cfg(f"reward={reward}", f"bound={bound}")
+    pipeline = build(cfg.reward, observation_spec=env.observation_spec, action_spec=env.action_spec)
+    (comp,) = pipeline.components
+    return comp, cfg
+
+
+def train_a_little(comp, td, steps=3):
+    for _ in range(steps):
+        comp.update(td)
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = make_env(ENV_CFG, num_envs=2, seed=0)
+    yield e
+    e.close(raise_if_closed=False)
+
+
+@pytest.mark.parametrize("reward,bound", COMPONENTS, ids=lambda x: x)
+def test_contract(make_cfg, env, reward, bound):
+    comp, cfg = component(make_cfg, reward, bound, env)
+    key = ("next", "intrinsic", comp.name)
+
+    # the env path (_step), attached last to an env stepped in this process
+    attached = TransformedEnv(make_env(ENV_CFG, num_envs=2, seed=1), comp)
+    check_env_specs(attached)
+    rollout = attached.rollout(20, break_when_any_done=False)
+    via_env = rollout.get(key)
+    assert via_env.shape == rollout.shape and torch.isfinite(via_env).all()
+
+    # the batch path (forward) on the same transitions and networks gives the same values
+    comp.eval()
+    via_batch = comp(rollout.exclude(key).clone()).get(key)
+    torch.testing.assert_close(via_batch, via_env)
+
+    # and on a ParallelEnv-batched env (a transform belongs to one env: a second instance)
+    parallel = TransformedEnv(
+        ParallelEnv(2, functools.partial(make_task, ENV_CFG["task"])),
+        Compose(DoubleToFloat(), component(make_cfg, reward, bound, env)[0]),
+    )
+    try:
+        check_env_specs(parallel)
+    finally:
+        parallel.close()
+        attached.close()
+
+    # training changes the networks; state_dict round-trips networks, statistics, optimizer
+    train_a_little(comp, rollout)
+    twin, _ = component(make_cfg, reward, bound, env)
+    twin.load_state_dict(comp.state_dict())
+    torch.testing.assert_close(twin(rollout.clone()).get(key), comp(rollout.clone()).get(key))
+    assert twin.optimizer().state_dict()["state"].keys() == comp.optimizer().state_dict()["state"].keys()
+
+
+def test_mix_writes_the_contract_keys_and_is_idempotent():
+    mix = RewardMix(("icm",), beta=0.01)
+    td = TensorDict({"next": {"reward": torch.ones(3, 4, 1),
+                              "intrinsic": {"icm": torch.full((3, 4), 2.0)}}}, [3, 4])
+    mix(td)
+    assert torch.equal(td["next", "extrinsic_reward"], torch.ones(3, 4, 1))
+    once = td["next", "reward"].clone()
+    mix(td)  # a replay sample mixed again keeps r^e, not r^e + beta r^i
+    torch.testing.assert_close(td["next", "reward"], once)
+    torch.testing.assert_close(once, 1 + 0.01 * td["next", "intrinsic_reward"])
+
+
+def test_normalization_divides_by_the_running_std_over_envs_and_time():
+    mix = RewardMix(("icm",), beta=1.0)
+    mix.update_stats = True
+    raw = torch.tensor([[1.0, 3.0], [5.0, 7.0]])  # [envs, T]
+    td = TensorDict({"next": {"reward": torch.zeros(2, 2, 1), "intrinsic": {"icm": raw}}}, [2, 2])
+    mix(td)
+    torch.testing.assert_close(td["next", "intrinsic", "icm_norm"], raw / raw.std(), atol=1e-6, rtol=1e-5)
+
+
+def test_adaptive_weight_follows_the_env_averaged_icm_reward_per_step():
+    mix = RewardMix(("icm", "empowerment"), adaptive={"icm": "icm", "empowerment": "empowerment",
+                                                      "threshold": 0.12, "slope": 200.0}, normalize=False)
+    icm = torch.tensor([[0.0, 0.2], [0.1, 0.4]])  # [envs, T]: step means 0.05 and 0.3
+    td = TensorDict({"next": {"reward": torch.zeros(2, 2, 1),
+                              "intrinsic": {"icm": icm, "empowerment": torch.ones(2, 2)}}}, [2, 2])
+    mix(td)
+    w = td["next", "intrinsic", "w_icm"]
+    expected = 0.5 * (1 - torch.tanh(200 * (torch.tensor([0.05, 0.3]) - 0.12)))
+    torch.testing.assert_close(w, expected.expand(2, 2))
+    assert w[0, 0] > 0.99 and w[0, 1] < 0.01  # little interaction: ICM; a lot: empowerment
+    torch.testing.assert_close(td["next", "intrinsic_reward"].squeeze(-1), w * icm + (1 - w) * 1.0)
+
+
+def synthetic(n=512, moves=True, seed=0):
+    """Transitions whose next object state depends on the action (moves) or not."""
+    g = torch.Generator().manual_seed(seed)
+    obs, obj = torch.randn(n, 6, generator=g), torch.randn(n, 3, generator=g)
+    action = torch.rand(n, 2, generator=g) * 2 - 1
+    noise = 0.05 * torch.randn(n, 3, generator=g)
+    nxt = obj + (torch.cat([action, action[:, :1]], -1) * 0.5 if moves else 0) + noise
+    return TensorDict({"observation": obs, "object_state": obj, "action": action,
+                       "next": {"object_state": nxt, "observation": obs}}, [n])
+
+
+SPEC = Composite(observation=Unbounded((6,)), object_state=Unbounded((3,)))
+ACTION = Bounded(-1.0, 1.0, (2,))
+
+
+@pytest.mark.parametrize("cls", [ICMReward, DisagreementReward])
+def test_forward_model_rewards_fall_on_repeated_transitions(cls):
+    torch.manual_seed(0)
+    reward = cls(observation_spec=SPEC, action_spec=ACTION, lr=3e-3)
+    td = synthetic()
+    before = reward(td.clone())["next", "intrinsic", reward.name].mean()
+    train_a_little(reward, td, steps=200)
+    after = reward(td.clone())["next", "intrinsic", reward.name].mean()
+    assert after < 0.3 * before
+
+
+def test_rnd_reward_falls_on_repeated_observations():
+    torch.manual_seed(0)
+    reward = RNDReward(observation_spec=SPEC, action_spec=ACTION, lr=1e-3)
+    td = synthetic()
+    train_a_little(reward, td, steps=1)
+    before = reward(td.clone())["next", "intrinsic", "rnd"].mean()
+    train_a_little(reward, td, steps=200)
+    assert reward(td.clone())["next", "intrinsic", "rnd"].mean() < 0.3 * before
+
+
+@pytest.mark.parametrize("bound", ["vlb", "kld", "jsd"])
+def test_empowerment_is_zero_without_interaction_and_positive_with_it(make_cfg, bound):
+    from empower_rl.rewards.empowerment import EmpowermentReward
+    from hydra.utils import instantiate
+
+    bound_factory = instantiate(make_cfg(f"bound={bound}").bound)
+    estimates = {}
+    for moves in (False, True):
+        torch.manual_seed(0)
+        reward = EmpowermentReward(observation_spec=SPEC, action_spec=ACTION, bound=bound_factory,
+                                   negatives=4, lr=1e-3)
+        train, held_out = synthetic(2048, moves, seed=1), synthetic(1024, moves, seed=2)
+        for _ in range(300):
+            reward.update(train)
+        estimates[moves] = float(reward(held_out)["next", "intrinsic", "empowerment"].mean())
+    assert abs(estimates[False]) < 0.25, estimates
+    assert estimates[True] > 1.0, estimates
+
+
+def test_non_finite_reward_stops_naming_reward_and_frame():
+    pipeline = make_reward(observation_spec=SPEC, action_spec=ACTION,
+                           components={"icm": functools.partial(ICMReward)})
+    td = synthetic(8)
+    td["next", "object_state"][0, 0] = float("nan")
+    td.set(("next", "reward"), torch.zeros(8, 1))
+    with pytest.raises(RewardError, match=r"reward icm: 1 non-finite values at frame 1234"):
+        pipeline.apply(td, frames=1234)
+
+
+def test_non_finite_loss_stops_before_the_optimizer_step():
+    reward = ICMReward(observation_spec=SPEC, action_spec=ACTION)
+    before = [p.clone() for p in reward.parameters()]
+    td = synthetic(8)
+    td["object_state"][0, 0] = float("inf")
+    with pytest.raises(RewardError, match="reward icm: loss is"):
+        reward.update(td, frames=50)
+    assert all(torch.equal(a, b) for a, b in zip(before, reward.parameters()))
+
+
+def test_reward_without_object_state_names_the_key_and_task(make_cfg, tmp_path, monkeypatch):
+    from empower_rl.config import ConfigError
+    from empower_rl.train import run
+
+    from .conftest import TINY
+
+    cfg = make_cfg(*TINY, "reward=icm")
+    cfg.env.task = "FetchReach-v4"  # a gymnasium-robotics task with no object
+    with pytest.raises(ConfigError, match=r"task FetchReach-v4.*reward icm reads 'object_state'"):
+        run(cfg, run_dir=tmp_path)
+    assert not (tmp_path / "checkpoints").exists()
