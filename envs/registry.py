@@ -21,6 +21,9 @@ TASKS: dict[str, Task] = {
     t.id: t
     for t in [
         Task("EmpowerRL/FetchPickAndPlace-v0", "envs.fetch_pick_place:FetchPickAndPlaceEnv", 50),
+        Task("EmpowerRL/FetchBox-v0", "envs.fetch_box:FetchBoxEnv", 50),
+        Task("EmpowerRL/FetchCylinder-v0", "envs.fetch_cylinder:FetchCylinderEnv", 50),
+        Task("EmpowerRL/FetchSphere-v0", "envs.fetch_sphere:FetchSphereEnv", 50),
     ]
 }
 

@@ -1,0 +1,234 @@
+"""Fetch object lifting, the base of the paper's Fetch box, cylinder and sphere tasks.
+
+The paper ("Experiment Details", "Extrinsic Task Rewards") lifts one object from the table
+with the Fetch robot of OpenAI Gym. This base class keeps gymnasium-robotics' Fetch robot,
+table, 4-D action (gripper displacement x, y, z and finger command, each in [-1, 1]) and
+25-D observation layout (gripper position first, then object position, ...; see
+``MujocoFetchPickAndPlaceEnv``), and changes:
+
+- the object: the scene is the installed ``fetch/pick_and_place.xml`` of gymnasium-robotics,
+  loaded at run time with :class:`mujoco.MjSpec` (no model file is copied here), whose
+  object geom is replaced by the task's shape and whose goal site is removed (no goal);
+- the reward, the paper's sparse lift reward: while the gripper centre (site
+  ``robot0:grip``) is less than ``grasp_distance`` from the object centre,
+  ``r = reward_scale * (h - height_threshold)`` clipped at 0 (never negative), with ``h`` the
+  object's lift above its resting height; 0 otherwise;
+- the observation dict is ``{"observation": (25,), "object_state": (12,)}``: no goal keys,
+  as lifting is not goal-conditioned; ``object_state`` is the paper's extrinsic state s^ex
+  (:func:`envs.common.object_state`);
+- ``info`` carries ``object_height`` (h, m), ``grip_distance`` (m), ``near`` (the reward's
+  distance condition), ``grasp`` (both fingers touch the object), ``extrinsic_reward`` and
+  ``is_success`` (the reward is positive);
+- resets let the object settle on the table (``settle_substeps`` physics steps with the
+  robot held still) so that ``object_state`` after reset is already at rest.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import gymnasium as gym
+import gymnasium_robotics
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium_robotics.envs.fetch.fetch_env import MujocoFetchEnv
+
+from envs.common import OBJECT_STATE_DIM, check_action, object_state
+
+#: The Fetch scene that gymnasium-robotics installs; its object is edited at load time.
+MODEL_XML_PATH = os.path.join(
+    os.path.dirname(gymnasium_robotics.__file__), "envs", "assets", "fetch", "pick_and_place.xml"
+)
+#: Height of the table top of that scene, m.
+TABLE_TOP_Z = 0.4
+#: A 3/4 view of robot, table and object, close to the paper's Figure 2.
+CAMERA_CONFIG = {
+    "distance": 1.6,
+    "azimuth": 150.0,
+    "elevation": -25.0,
+    "lookat": np.array([1.25, 0.75, 0.5]),
+}
+
+
+class FetchLiftEnv(MujocoFetchEnv):
+    """Fetch lifting one object from the table, with the paper's sparse lift reward.
+
+    Subclasses name the task and the object (``TASK_ID``, ``OBJECT_TYPE``, ``OBJECT_SIZE``
+    in MuJoCo's geom size convention, ``REST_HALF_HEIGHT``: the object centre's height
+    above the table when it rests) and the reward defaults.
+    """
+
+    TASK_ID: str = ""
+    OBJECT_TYPE: mujoco.mjtGeom = mujoco.mjtGeom.mjGEOM_BOX
+    OBJECT_SIZE: tuple[float, float, float] = (0.025, 0.025, 0.025)
+    REST_HALF_HEIGHT: float = 0.025
+
+    def __init__(
+        self,
+        *,
+        reward_scale: float,
+        height_threshold: float = 0.01,
+        grasp_distance: float = 0.01,
+        object_mass: float = 2.0,
+        obj_range: float = 0.15,
+        settle_substeps: int = 20,
+        **kwargs: Any,
+    ):
+        """Build the task.
+
+        Args:
+            reward_scale: the paper's reward slope (50 for box and sphere, 500 for cylinder).
+            height_threshold: lift above rest (m) where the reward starts (paper: 0.01).
+            grasp_distance: gripper-centre-to-object-centre distance (m) under which the
+                reward is given (paper: 0.01).
+            object_mass: kg; 2 as in FetchPickAndPlace.
+            obj_range: half-width (m) of the square the object's reset position is drawn
+                from, around the gripper's start, as FetchPickAndPlace does.
+            settle_substeps: physics steps run at reset so the object rests on the table.
+            **kwargs: ``render_mode``, ``width``, ``height`` of gymnasium-robotics.
+        """
+        self.reward_scale = reward_scale
+        self.height_threshold = height_threshold
+        self.grasp_distance = grasp_distance
+        self.object_mass = object_mass
+        self.settle_substeps = settle_substeps
+        self._finger_geoms: set[int] | None = None
+        initial_qpos = {
+            "robot0:slide0": 0.405,
+            "robot0:slide1": 0.48,
+            "robot0:slide2": 0.0,
+            "object0:joint": [1.25, 0.53, TABLE_TOP_Z + self.REST_HALF_HEIGHT, 1.0, 0.0, 0.0, 0.0],
+        }
+        kwargs.setdefault("default_camera_config", CAMERA_CONFIG)
+        super().__init__(
+            model_path=MODEL_XML_PATH,
+            has_object=True,
+            block_gripper=False,
+            n_substeps=20,
+            gripper_extra_height=0.2,
+            target_in_the_air=False,
+            target_offset=0.0,
+            obj_range=obj_range,
+            target_range=0.0,
+            distance_threshold=0.0,
+            initial_qpos=initial_qpos,
+            reward_type="sparse",
+            **kwargs,
+        )
+        obs = self._observe()
+        self.observation_space = spaces.Dict(
+            {
+                "observation": spaces.Box(-np.inf, np.inf, obs["observation"].shape, np.float64),
+                "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIM,), np.float64),
+            }
+        )
+
+    # -- model --------------------------------------------------------------------------
+    def _initialize_simulation(self) -> None:
+        # gymnasium-robotics compiles ``self.fullpath`` as it is; compile it edited instead.
+        spec = mujoco.MjSpec.from_file(self.fullpath)
+        geom = spec.geom("object0")
+        geom.type = self.OBJECT_TYPE
+        geom.size = np.asarray(self.OBJECT_SIZE, dtype=np.float64)
+        geom.mass = self.object_mass
+        spec.delete(spec.site("target0"))  # lifting has no goal to show
+        # One contact point per convex pair lets a standing cylinder rock and spin on the
+        # table; multi-point convex collision keeps it at rest.
+        spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_MULTICCD)
+        # A stiffer friction cone (default impratio 1) stops the last 1e-4 rad/step of
+        # rocking of the standing cylinder, and lets grasps slip less.
+        spec.option.impratio = 10.0
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self._model_names = self._utils.MujocoModelNames(self.model)
+        self.model.vis.global_.offwidth = self.width
+        self.model.vis.global_.offheight = self.height
+        self._env_setup(initial_qpos=self.initial_qpos)
+        self.initial_time = self.data.time
+        self.initial_qpos = np.copy(self.data.qpos)
+        self.initial_qvel = np.copy(self.data.qvel)
+
+    def _reset_sim(self) -> bool:
+        super()._reset_sim()
+        # mj_resetData moved the mocap to its model default; put it back on the gripper,
+        # or the settling steps below would drag the arm away.
+        self._utils.reset_mocap2body_xpos(self.model, self.data)
+        # Let contacts settle with the robot held by its mocap, so the first object_state
+        # is the object at rest and robot motion alone leaves it unchanged from step 0.
+        mujoco.mj_step(self.model, self.data, nstep=self.settle_substeps)
+        self.data.qvel[self.model.joint("object0:joint").dofadr[0] :][:6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        return True
+
+    def _render_callback(self) -> None:
+        pass  # the parent moves a goal marker; lifting has none
+
+    # -- gymnasium API --------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        # GoalEnv.reset insists on goal keys; lifting has none, so seed through gym.Env.
+        gym.Env.reset(self, seed=seed)
+        while not self._reset_sim():
+            pass
+        self.goal = np.zeros(0)
+        self.rest_height = float(self.data.site("object0").xpos[2])
+        obs = self._observe()
+        if self.render_mode == "human":
+            self.render()
+        return obs, self._diagnostics()
+
+    def step(self, action: np.ndarray):
+        action = check_action(self.TASK_ID, action, self.action_space.shape)
+        action = np.clip(action, self.action_space.low, self.action_space.high)
+        self._set_action(action)
+        self._mujoco_step(action)
+        self._step_callback()
+        if self.render_mode == "human":
+            self.render()
+        info = self._diagnostics()
+        return self._observe(), info["extrinsic_reward"], False, False, info
+
+    # -- observation, reward, diagnostics --------------------------------------------------
+    def _observe(self) -> dict[str, np.ndarray]:
+        return {
+            "observation": self._get_obs()["observation"],
+            "object_state": object_state(self.model, self.data, "object0", self.dt),
+        }
+
+    def lift_reward(self, height: float, grip_distance: float) -> float:
+        """The paper's sparse lift reward for a lift ``height`` (m) and grip distance (m)."""
+        if grip_distance >= self.grasp_distance:
+            return 0.0
+        return max(0.0, self.reward_scale * (height - self.height_threshold))
+
+    def _diagnostics(self) -> dict[str, Any]:
+        obj = self.data.site("object0").xpos
+        grip = self.data.site("robot0:grip").xpos
+        height = float(obj[2] - getattr(self, "rest_height", self.height_offset))
+        grip_distance = float(np.linalg.norm(grip - obj))
+        reward = self.lift_reward(height, grip_distance)
+        return {
+            "object_height": height,
+            "grip_distance": grip_distance,
+            "near": grip_distance < self.grasp_distance,
+            "grasp": self._grasp(),
+            "extrinsic_reward": reward,
+            "is_success": reward > 0.0,
+        }
+
+    def _grasp(self) -> bool:
+        if self._finger_geoms is None:
+            fingers = {
+                self.model.body("robot0:r_gripper_finger_link").id,
+                self.model.body("robot0:l_gripper_finger_link").id,
+            }
+            self._finger_geoms = {g for g in range(self.model.ngeom) if self.model.geom_bodyid[g] in fingers}
+        # Vectorized over the contact arrays: this runs every step.
+        con = self.data.contact
+        g1, g2 = con.geom1, con.geom2
+        obj = self.model.body("object0").id
+        bodies = self.model.geom_bodyid
+        touching = {bodies[a] for a, b in zip(g1, g2) if a in self._finger_geoms and bodies[b] == obj}
+        touching |= {bodies[b] for a, b in zip(g1, g2) if b in self._finger_geoms and bodies[a] == obj}
+        return len(touching) == 2
