@@ -134,6 +134,8 @@ class FetchLiftEnv(MujocoFetchEnv):
         geom.size = np.asarray(self.OBJECT_SIZE, dtype=np.float64)
         geom.mass = self.object_mass
         spec.delete(spec.site("target0"))  # lifting has no goal to show
+        for mocap_geom in spec.body("robot0:mocap").geoms:
+            mocap_geom.rgba[3] = 0.0  # hide the mocap cross-hair, as in the paper's figure
         # One contact point per convex pair lets a standing cylinder rock and spin on the
         # table; multi-point convex collision keeps it at rest.
         spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_MULTICCD)

@@ -24,6 +24,7 @@ TASKS: dict[str, Task] = {
         Task("EmpowerRL/FetchBox-v0", "envs.fetch_box:FetchBoxEnv", 50),
         Task("EmpowerRL/FetchCylinder-v0", "envs.fetch_cylinder:FetchCylinderEnv", 50),
         Task("EmpowerRL/FetchSphere-v0", "envs.fetch_sphere:FetchSphereEnv", 50),
+        Task("EmpowerRL/PR2Box-v0", "envs.pr2_box:PR2BoxEnv", 100),
     ]
 }
 

@@ -58,10 +58,56 @@ class FetchLiftController:
         return self._move(grip, self.lift_target, -1.0)
 
 
+class PR2LiftController:
+    """Grasp-and-lift for the PR2 box task: joint displacements from inverse kinematics.
+
+    Each step solves one damped-least-squares IK step (:func:`envs.pr2_box.ik_step`) on the
+    task's own model and state for the grip site's next waypoint, top-down.
+    """
+
+    def __init__(self, env, *, hover: float = 0.1, lift: float = 0.12):
+        from envs.pr2_box import GRIP_DOWN, ik_step
+
+        self.env, self.hover, self.lift = env, hover, lift
+        self._ik, self._down = ik_step, GRIP_DOWN
+        self.phase = "above"
+        self.timer = self.squeezed = 0
+        self.lift_target: np.ndarray | None = None
+
+    def _move(self, target: np.ndarray, fingers: float) -> np.ndarray:
+        env = self.env
+        dq = self._ik(env.model, env.data, env.grip_site, env.arm_dofs, target, self._down)
+        return np.append(np.clip(dq / env.joint_step, -1.0, 1.0), fingers)
+
+    def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        env = self.env
+        grip = env.data.site_xpos[env.grip_site]
+        obj = obs["object_state"][:3]
+        if self.phase == "above":
+            target = obj + [0.0, 0.0, self.hover]
+            if np.linalg.norm(target - grip) < 0.01:
+                self.phase = "descend"
+            return self._move(target, 1.0)
+        if self.phase == "descend":
+            if np.linalg.norm(obj - grip) < 0.006:
+                self.phase, self.timer = "close", 0
+            return self._move(obj, 1.0)
+        if self.phase == "close":
+            # Squeeze until both fingers touch the box, and a little longer.
+            self.timer += 1
+            if all(env._contacts()):
+                self.squeezed += 1
+            if self.squeezed >= 3 or self.timer >= 20:
+                self.phase = "lift"
+                self.lift_target = obj + [0.0, 0.0, self.lift]
+            return self._move(obj, -1.0)
+        return self._move(self.lift_target, -1.0)
+
+
 def scripted_policy(env: gym.Env) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
     """A fresh grasp-and-lift controller for ``env`` (any wrapper of a lifting task)."""
     from envs.fetch_lift import FetchLiftEnv
-    from envs.pr2_box import PR2BoxEnv, PR2LiftController
+    from envs.pr2_box import PR2BoxEnv
 
     base = env.unwrapped
     if isinstance(base, FetchLiftEnv):
