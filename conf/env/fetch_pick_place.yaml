@@ -1,4 +1,8 @@
 # Fetch pick-and-place (gymnasium-robotics FetchPickAndPlace-v4 with the paper's 0/1 reward).
+# The paper's best bound on Fetch is JSD: the default here; bound=... on the command line wins.
+defaults:
+  - override /bound@_global_.bound: jsd   # needs bound before env in conf/config.yaml's defaults
+
 name: fetch_pick_place
 task: EmpowerRL/FetchPickAndPlace-v0
 num_envs: 60              # the paper's parallel Fetch envs

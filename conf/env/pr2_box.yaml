@@ -1,0 +1,15 @@
+# PR2 lifting a 0.06 m cube (Figure 2d, MuJoCo counterpart of the paper's Gazebo task);
+# reward 500 (h - 0.012) while both fingers touch the box and it is >= 0.012 m up.
+# The paper's best bound on PR2 is VLB: the default here; bound=... on the command line wins.
+defaults:
+  - override /bound@_global_.bound: vlb   # needs bound before env in conf/config.yaml's defaults
+
+name: pr2_box
+task: EmpowerRL/PR2Box-v0
+num_envs: 40              # the paper's parallel PR2 envs ("due to its higher CPU requirement")
+max_episode_steps: 100
+kwargs: {}                # constructor keywords of the task (reward_scale, joint_step, ...)
+policy_keys: [observation]   # what the policy and critic read
+info_keys: [is_success, object_height, grasp, contact_left, contact_right]
+success_key: is_success
+goal_conditioned: false
