@@ -35,5 +35,5 @@ def check_action(task: str, action: np.ndarray, shape: tuple[int, ...]) -> np.nd
     if action.shape != tuple(shape):
         raise ValueError(f"{task}: action has shape {action.shape}; expected {tuple(shape)}")
     if not np.all(np.isfinite(action)):
-        raise ValueError(f"{task}: action {action.tolist()} has NaN or inf; expected finite values")
+        raise ValueError(f"{task}: action {action.tolist()} has NaN or inf; expected finite values, shape {tuple(shape)}")
     return action

@@ -9,10 +9,14 @@ observation, goal sampling); what changes:
 - observation dict gains ``object_state`` (12,), see :func:`envs.common.object_state`.
 - ``info`` carries ``is_success``, ``object_height`` (m above its resting height) and
   ``grasp`` (both fingers touch the object).
+- resets let the object settle on the table (``settle_substeps`` physics steps with the
+  robot held still): upstream, the object still moves by ~1e-4 over the first steps, so
+  robot motion alone would seem to change ``object_state``.
 """
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.pick_and_place import MujocoFetchPickAndPlaceEnv
@@ -26,7 +30,8 @@ MAX_EPISODE_STEPS = 50
 class FetchPickAndPlaceEnv(MujocoFetchPickAndPlaceEnv):
     """FetchPickAndPlace-v4 with the paper's reward and the empower-rl key contract."""
 
-    def __init__(self, distance_threshold: float = 0.05, **kwargs):
+    def __init__(self, distance_threshold: float = 0.05, settle_substeps: int = 20, **kwargs):
+        self.settle_substeps = settle_substeps
         super().__init__(reward_type="sparse", **kwargs)
         self.distance_threshold = distance_threshold
         self.observation_space = spaces.Dict(
@@ -49,8 +54,20 @@ class FetchPickAndPlaceEnv(MujocoFetchPickAndPlaceEnv):
 
     def reset(self, *, seed=None, options=None):
         obs, info = super().reset(seed=seed, options=options)
+        # Same keys as step's info, so TorchRL's info reader sees them from the first step.
+        info["is_success"] = self._is_success(obs["achieved_goal"], self.goal)
         info.update(self._diagnostics())
         return obs, info
+
+    def _reset_sim(self):
+        super()._reset_sim()
+        # mj_resetData moved the mocap to its model default; put it back on the gripper,
+        # or the settling steps would drag the arm away.
+        self._utils.reset_mocap2body_xpos(self.model, self.data)
+        mujoco.mj_step(self.model, self.data, nstep=self.settle_substeps)
+        self.data.qvel[self.model.joint("object0:joint").dofadr[0] :][:6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        return True
 
     def _get_obs(self):
         obs = super()._get_obs()

@@ -1,0 +1,174 @@
+"""Contract tests over the whole task registry, and per-task solvability and sparsity."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import envs
+from envs.scripted import scripted_policy
+
+TASK_IDS = sorted(envs.TASKS)
+LIFT_IDS = [t for t in TASK_IDS if "PickAndPlace" not in t]
+INFO_KEYS = ("object_height", "grasp", "is_success")
+
+
+def _away_action(env) -> np.ndarray:
+    """An action that moves the robot without going near the object."""
+    action = np.zeros(env.action_space.shape, dtype=np.float32)
+    if env.action_space.shape == (4,):
+        action[2] = 1.0  # Fetch: gripper straight up, away from the table
+    else:
+        action[0] = -1.0  # PR2: shoulder pan swings the hovering gripper sideways
+    return action
+
+
+@pytest.fixture(params=TASK_IDS)
+def task_env(request):
+    env = envs.make(request.param)
+    yield request.param, env
+    env.close()
+
+
+def test_reset_and_step_follow_the_key_contract(task_env):
+    task, env = task_env
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs), task
+    assert obs["object_state"].shape == (12,)
+    for key in INFO_KEYS:
+        assert key in info, (task, key)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    assert env.observation_space.contains(obs), task
+    assert np.isfinite(reward) and reward >= 0.0
+    for key in INFO_KEYS:
+        assert key in info, (task, key)
+
+
+def test_random_rollout_is_finite_and_never_negative(task_env):
+    task, env = task_env
+    obs, _ = env.reset(seed=1)
+    env.action_space.seed(1)
+    for _ in range(40):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert all(np.all(np.isfinite(v)) for v in obs.values()), task
+        assert np.isfinite(reward) and reward >= 0.0, task
+
+
+def test_object_state_unchanged_while_the_robot_moves_away(task_env):
+    task, env = task_env
+    obs, _ = env.reset(seed=2)
+    start = obs["object_state"].copy()
+    robot_start = obs["observation"].copy()
+    away = _away_action(env)
+    for _ in range(10):
+        obs, *_ = env.step(away)
+    assert np.abs(obs["observation"] - robot_start).max() > 0.05, f"{task}: the robot did not move"
+    np.testing.assert_allclose(obs["object_state"], start, atol=1e-4, err_msg=task)
+
+
+def test_torchrl_check_env_specs(task_env):
+    from torchrl.envs import DoubleToFloat, GymEnv, TransformedEnv
+    from torchrl.envs.utils import check_env_specs
+
+    task, _ = task_env
+    env = TransformedEnv(GymEnv(task), DoubleToFloat())
+    try:
+        check_env_specs(env, seed=0)
+    finally:
+        env.close()
+
+
+def _bad_action(kind: str, n: int) -> np.ndarray:
+    if kind == "short":
+        return np.zeros(n - 1)
+    if kind == "batched":
+        return np.zeros((1, n))
+    action = np.zeros(n)
+    action[1] = np.nan if kind == "nan" else np.inf
+    return action
+
+
+@pytest.mark.parametrize("kind", ["short", "batched", "nan", "inf"])
+def test_bad_actions_raise_one_line_errors_and_never_reach_the_simulator(task_env, kind):
+    task, env = task_env
+    env.reset(seed=0)
+    n = env.action_space.shape[0]
+    bad = _bad_action(kind, n)
+    data = env.unwrapped.data
+    qpos, time = data.qpos.copy(), data.time
+    with pytest.raises(ValueError) as err:
+        env.step(bad)
+    message = str(err.value)
+    assert task in message and "\n" not in message
+    assert f"({n},)" in message
+    np.testing.assert_array_equal(data.qpos, qpos)
+    assert data.time == time
+
+
+def test_unknown_task_names_the_choices():
+    with pytest.raises(ValueError, match="unknown task 'EmpowerRL/FetchBx-v0'; choose one of .*FetchBox-v0"):
+        envs.make("EmpowerRL/FetchBx-v0")
+
+
+def test_rgb_array_renders_offscreen(task_env):
+    task, _ = task_env
+    env = envs.make(task, render_mode="rgb_array", width=64, height=64)
+    try:
+        env.reset(seed=0)
+        frame = env.render()
+    finally:
+        env.close()
+    assert frame.shape == (64, 64, 3) and frame.dtype == np.uint8
+    assert frame.std() > 5, f"{task}: blank frame"
+
+
+@pytest.mark.parametrize("task", LIFT_IDS)
+def test_scripted_grasp_and_lift_earns_reward(task):
+    env = envs.make(task)
+    try:
+        for seed in range(3):
+            obs, _ = env.reset(seed=seed)
+            policy = scripted_policy(env)
+            total, lifted = 0.0, 0.0
+            for _ in range(env.spec.max_episode_steps):
+                obs, reward, terminated, truncated, info = env.step(policy(obs))
+                total += reward
+                lifted = max(lifted, info["object_height"])
+            assert total > 0.0, f"{task} seed {seed}: no reward (max lift {lifted:.3f} m)"
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("task", LIFT_IDS)
+def test_random_policy_rarely_earns_reward(task):
+    env = envs.make(task)
+    env.action_space.seed(0)
+    rewarded = 0
+    try:
+        for seed in range(10):
+            env.reset(seed=seed)
+            total = 0.0
+            for _ in range(env.spec.max_episode_steps):
+                _, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+                total += reward
+            rewarded += total > 0.0
+    finally:
+        env.close()
+    assert rewarded <= 1, f"{task}: random policy rewarded in {rewarded}/10 episodes"
+
+
+def test_reward_keywords_follow_the_paper():
+    from envs.fetch_box import FetchBoxEnv
+    from envs.fetch_cylinder import FetchCylinderEnv
+    from envs.pr2_box import PR2BoxEnv
+
+    box = FetchBoxEnv()
+    assert box.lift_reward(0.11, 0.005) == pytest.approx(50 * 0.1)
+    assert box.lift_reward(0.11, 0.02) == 0.0  # gripper centre too far from the object's
+    assert box.lift_reward(0.0, 0.0) == 0.0  # never negative
+    assert FetchCylinderEnv().lift_reward(0.11, 0.005) == pytest.approx(500 * 0.1)
+    assert FetchBoxEnv(reward_scale=1.0, grasp_distance=0.05).lift_reward(0.11, 0.02) == pytest.approx(0.1)
+    pr2 = PR2BoxEnv()
+    assert pr2.lift_reward(0.112, True) == pytest.approx(500 * 0.1)
+    assert pr2.lift_reward(0.011, True) == 0.0
+    assert pr2.lift_reward(0.112, False) == 0.0
