@@ -36,6 +36,7 @@ from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.fetch_env import MujocoFetchEnv
 
 from envs.common import OBJECT_STATE_DIM, check_action, object_state
+from envs.fetch_obs import FastFetchObservations
 
 #: The Fetch scene that gymnasium-robotics installs; its object is edited at load time.
 MODEL_XML_PATH = os.path.join(
@@ -52,7 +53,7 @@ CAMERA_CONFIG = {
 }
 
 
-class FetchLiftEnv(MujocoFetchEnv):
+class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
     """Fetch lifting one object from the table, with the paper's sparse lift reward.
 
     Subclasses name the task and the object (``TASK_ID``, ``OBJECT_TYPE``, ``OBJECT_SIZE``

@@ -22,12 +22,13 @@ from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.pick_and_place import MujocoFetchPickAndPlaceEnv
 
 from envs.common import OBJECT_STATE_DIM, check_action, object_state
+from envs.fetch_obs import FastFetchObservations
 
 TASK_ID = "EmpowerRL/FetchPickAndPlace-v0"
 MAX_EPISODE_STEPS = 50
 
 
-class FetchPickAndPlaceEnv(MujocoFetchPickAndPlaceEnv):
+class FetchPickAndPlaceEnv(FastFetchObservations, MujocoFetchPickAndPlaceEnv):
     """FetchPickAndPlace-v4 with the paper's reward and the empower-rl key contract."""
 
     def __init__(self, distance_threshold: float = 0.05, settle_substeps: int = 20, **kwargs):

@@ -265,11 +265,11 @@ class PR2BoxEnv(gym.Env):
         self.object_qpos = m.joint("object0:joint").qposadr[0]
         self.object_dof = m.joint("object0:joint").dofadr[0]
         self.object_body = m.body("object0").id
-        bodies = {
-            side: {m.body(ROBOT_PREFIX + GRIPPER_PREFIX + b).id for b in names}
-            for side, names in (("left", LEFT_FINGER_BODIES), ("right", RIGHT_FINGER_BODIES))
-        }
-        self._finger_bodies = bodies
+        # Per-body masks of each finger, so the per-step contact test is two array look-ups.
+        self._left_finger = np.zeros(m.nbody, dtype=bool)
+        self._right_finger = np.zeros(m.nbody, dtype=bool)
+        for mask, names in ((self._left_finger, LEFT_FINGER_BODIES), (self._right_finger, RIGHT_FINGER_BODIES)):
+            mask[[m.body(ROBOT_PREFIX + GRIPPER_PREFIX + b).id for b in names]] = True
         self.home_qpos = self._solve_home()
         self.rest_height = TABLE_TOP_Z + BOX_EDGE / 2
 
@@ -367,10 +367,7 @@ class PR2BoxEnv(gym.Env):
         bodies = self.model.geom_bodyid
         b1, b2 = bodies[con.geom1], bodies[con.geom2]
         other = np.concatenate([b2[b1 == self.object_body], b1[b2 == self.object_body]])
-        return (
-            bool(np.isin(other, list(self._finger_bodies["left"])).any()),
-            bool(np.isin(other, list(self._finger_bodies["right"])).any()),
-        )
+        return bool(self._left_finger[other].any()), bool(self._right_finger[other].any())
 
     def _diagnostics(self) -> dict[str, Any]:
         height = float(self.data.site("object0").xpos[2] - self.rest_height)
