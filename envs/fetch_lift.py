@@ -46,10 +46,10 @@ MODEL_XML_PATH = os.path.join(
 TABLE_TOP_Z = 0.4
 #: A 3/4 view of robot, table and object, close to the paper's Figure 2.
 CAMERA_CONFIG = {
-    "distance": 1.6,
+    "distance": 1.9,
     "azimuth": 150.0,
-    "elevation": -25.0,
-    "lookat": np.array([1.25, 0.75, 0.5]),
+    "elevation": -22.0,
+    "lookat": np.array([1.15, 0.75, 0.62]),
 }
 
 

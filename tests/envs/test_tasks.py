@@ -172,3 +172,15 @@ def test_reward_keywords_follow_the_paper():
     assert pr2.lift_reward(0.112, True) == pytest.approx(500 * 0.1)
     assert pr2.lift_reward(0.011, True) == 0.0
     assert pr2.lift_reward(0.112, False) == 0.0
+
+
+def test_episode_length_defaults_match_the_task_modules_and_can_be_overridden():
+    import importlib
+
+    for task in TASK_IDS:
+        module = importlib.import_module(envs.TASKS[task].entry_point.split(":")[0])
+        assert envs.TASKS[task].max_episode_steps == module.MAX_EPISODE_STEPS, task
+    env = envs.make("EmpowerRL/FetchBox-v0", max_episode_steps=7)
+    env.reset(seed=0)
+    truncated = [env.step(env.action_space.sample())[3] for _ in range(7)]
+    assert truncated == [False] * 6 + [True]
