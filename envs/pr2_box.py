@@ -83,8 +83,8 @@ TABLE_TOP_Z = 0.635
 BOX_EDGE = 0.06
 #: Centre of the square that the box's reset position is drawn from (in front of the right
 #: shoulder), and the gripper's start above it.
-OBJECT_CENTRE = np.array([0.65, -0.19])
-HOME_GRIP_POS = np.array([0.62, -0.19, TABLE_TOP_Z + BOX_EDGE / 2 + 0.12])
+OBJECT_CENTRE = np.array([0.67, -0.19])
+HOME_GRIP_POS = np.array([0.64, -0.19, TABLE_TOP_Z + BOX_EDGE / 2 + 0.12])
 #: A 3/4 view of robot, table and box, close to the paper's Figure 2(d).
 CAMERA_CONFIG = {
     "distance": 2.3,
@@ -218,7 +218,7 @@ class PR2BoxEnv(gym.Env):
         height_threshold: float = 0.012,
         joint_step: float = 0.05,
         finger_step: float = 0.1,
-        obj_range: float = 0.08,
+        obj_range: float = 0.06,
         n_substeps: int = 20,
         settle_substeps: int = 50,
         render_mode: str | None = None,

@@ -23,7 +23,7 @@
     <body name="table0" pos="0.75 -0.15 0.3175">
       <geom name="table0" type="box" size="0.30 0.45 0.3175" material="table_mat" friction="1 0.005 0.0001"/>
     </body>
-    <body name="object0" pos="0.65 -0.19 0.665">
+    <body name="object0" pos="0.67 -0.19 0.665">
       <freejoint name="object0:joint"/>
       <geom name="object0" type="box" size="0.03 0.03 0.03" mass="0.3" material="box_mat" condim="4" friction="1.5 0.01 0.0001"/>
       <site name="object0" pos="0 0 0" size="0.01" rgba="1 0 0 0"/>
