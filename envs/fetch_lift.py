@@ -17,8 +17,9 @@ table, 4-D action (gripper displacement x, y, z and finger command, each in [-1,
   as lifting is not goal-conditioned; ``object_state`` is the paper's extrinsic state s^ex
   (:func:`envs.common.object_state`);
 - ``info`` carries ``object_height`` (h, m), ``grip_distance`` (m), ``near`` (the reward's
-  distance condition), ``grasp`` (both fingers touch the object), ``extrinsic_reward`` and
-  ``is_success`` (the reward is positive);
+  distance condition), ``contact`` (a finger touches the object), ``grasp`` (both do),
+  ``extrinsic_reward`` and ``is_success`` (1.0 while the reward is positive), as numpy
+  scalars;
 - resets let the object settle on the table (``settle_substeps`` physics steps with the
   robot held still) so that ``object_state`` after reset is already at rest.
 """
@@ -190,7 +191,7 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
         if self.render_mode == "human":
             self.render()
         info = self._diagnostics()
-        return self._observe(), info["extrinsic_reward"], False, False, info
+        return self._observe(), float(info["extrinsic_reward"]), False, False, info
 
     # -- observation, reward, diagnostics --------------------------------------------------
     def _observe(self) -> dict[str, np.ndarray]:
@@ -211,16 +212,21 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
         height = float(obj[2] - getattr(self, "rest_height", self.height_offset))
         grip_distance = float(np.linalg.norm(grip - obj))
         reward = self.lift_reward(height, grip_distance)
+        touching = self._touching()
+        # numpy scalars, not Python ones: TorchRL's info reader reads ``.dtype``;
+        # is_success is float32 as gymnasium-robotics has it.
         return {
-            "object_height": height,
-            "grip_distance": grip_distance,
-            "near": grip_distance < self.grasp_distance,
-            "grasp": self._grasp(),
-            "extrinsic_reward": reward,
-            "is_success": reward > 0.0,
+            "object_height": np.float32(height),
+            "grip_distance": np.float32(grip_distance),
+            "near": np.bool_(grip_distance < self.grasp_distance),
+            "contact": np.bool_(touching > 0),
+            "grasp": np.bool_(touching == 2),
+            "extrinsic_reward": np.float32(reward),
+            "is_success": np.float32(reward > 0.0),
         }
 
-    def _grasp(self) -> bool:
+    def _touching(self) -> int:
+        """How many of the two fingers touch the object."""
         if self._finger_geoms is None:
             fingers = {
                 self.model.body("robot0:r_gripper_finger_link").id,
@@ -234,4 +240,4 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
         bodies = self.model.geom_bodyid
         touching = {bodies[a] for a, b in zip(g1, g2) if a in self._finger_geoms and bodies[b] == obj}
         touching |= {bodies[b] for a, b in zip(g1, g2) if b in self._finger_geoms and bodies[a] == obj}
-        return len(touching) == 2
+        return len(touching)

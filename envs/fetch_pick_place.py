@@ -55,8 +55,7 @@ class FetchPickAndPlaceEnv(FastFetchObservations, MujocoFetchPickAndPlaceEnv):
 
     def reset(self, *, seed=None, options=None):
         obs, info = super().reset(seed=seed, options=options)
-        # Same keys as step's info, so TorchRL's info reader sees them from the first step.
-        info["is_success"] = self._is_success(obs["achieved_goal"], self.goal)
+        info["is_success"] = np.float32(self._is_success(obs["achieved_goal"], self.goal))
         info.update(self._diagnostics())
         return obs, info
 
@@ -76,8 +75,9 @@ class FetchPickAndPlaceEnv(FastFetchObservations, MujocoFetchPickAndPlaceEnv):
         return obs
 
     def _diagnostics(self) -> dict:
-        height = float(self.data.site("object0").xpos[2] - self.height_offset)
-        return {"object_height": height, "grasp": self._grasp()}
+        # numpy scalars, not Python ones: TorchRL's info reader reads ``.dtype``.
+        height = np.float32(self.data.site("object0").xpos[2] - self.height_offset)
+        return {"object_height": height, "grasp": np.bool_(self._grasp())}
 
     def _grasp(self) -> bool:
         if self._finger_geoms is None:

@@ -29,8 +29,9 @@ the control step ``dt`` (rad/step), as gymnasium-robotics does for Fetch.
 Reward (paper, "Extrinsic Task Rewards"): ``r = 500 (h - 0.012)`` while both fingers touch
 the box and it is at least 0.012 m above its resting height on the table, else 0.
 
-``info``: ``object_height`` (h, m), ``grasp`` (both fingers touch the box), ``contact_left``,
-``contact_right``, ``extrinsic_reward``, ``is_success`` (the reward is positive).
+``info`` (numpy scalars): ``object_height`` (h, m), ``grip_distance`` (m), ``contact_left``,
+``contact_right``, ``contact`` (either finger touches the box), ``grasp`` (both do),
+``extrinsic_reward``, ``is_success`` (1.0 while the reward is positive).
 """
 
 from __future__ import annotations
@@ -339,7 +340,7 @@ class PR2BoxEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         info = self._diagnostics()
-        return self._observe(), info["extrinsic_reward"], False, False, info
+        return self._observe(), float(info["extrinsic_reward"]), False, False, info
 
     # -- observation, reward, diagnostics --------------------------------------------------
     def _observe(self) -> dict[str, np.ndarray]:
@@ -375,14 +376,17 @@ class PR2BoxEnv(gym.Env):
         grasp = left and right
         reward = self.lift_reward(height, grasp)
         grip_distance = float(np.linalg.norm(self.data.site_xpos[self.grip_site] - self.data.site("object0").xpos))
+        # numpy scalars, not Python ones: TorchRL's info reader reads ``.dtype``;
+        # is_success is float32 as gymnasium-robotics has it.
         return {
-            "object_height": height,
-            "grip_distance": grip_distance,
-            "contact_left": left,
-            "contact_right": right,
-            "grasp": grasp,
-            "extrinsic_reward": reward,
-            "is_success": reward > 0.0,
+            "object_height": np.float32(height),
+            "grip_distance": np.float32(grip_distance),
+            "contact_left": np.bool_(left),
+            "contact_right": np.bool_(right),
+            "contact": np.bool_(left or right),
+            "grasp": np.bool_(grasp),
+            "extrinsic_reward": np.float32(reward),
+            "is_success": np.float32(reward > 0.0),
         }
 
     # -- rendering ------------------------------------------------------------------------

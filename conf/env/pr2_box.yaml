@@ -10,6 +10,6 @@ num_envs: 40              # the paper's parallel PR2 envs ("due to its higher CP
 max_episode_steps: 100
 kwargs: {}                # constructor keywords of the task (reward_scale, joint_step, ...)
 policy_keys: [observation]   # what the policy and critic read
-info_keys: [is_success, object_height, grasp, contact_left, contact_right]
+info_keys: [is_success, object_height, grasp, contact]
 success_key: is_success
 goal_conditioned: false

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+import yaml
 
 import envs
 from envs.scripted import scripted_policy
@@ -11,6 +14,7 @@ from envs.scripted import scripted_policy
 TASK_IDS = sorted(envs.TASKS)
 LIFT_IDS = [t for t in TASK_IDS if "PickAndPlace" not in t]
 INFO_KEYS = ("object_height", "grasp", "is_success")
+CONF_ENV = Path(__file__).resolve().parents[2] / "conf" / "env"
 
 
 def _away_action(env) -> np.ndarray:
@@ -66,14 +70,36 @@ def test_object_state_unchanged_while_the_robot_moves_away(task_env):
     np.testing.assert_allclose(obs["object_state"], start, atol=1e-4, err_msg=task)
 
 
-def test_torchrl_check_env_specs(task_env):
+def _info_keys(task: str) -> list[str]:
+    """The ``info_keys`` that conf/env names for ``task``."""
+    for path in CONF_ENV.glob("*.yaml"):
+        cfg = yaml.safe_load(path.read_text())
+        if cfg["task"] == task:
+            return cfg["info_keys"]
+    raise KeyError(task)
+
+
+def test_torchrl_check_env_specs_with_the_configured_info_keys(task_env):
+    import torch
+    from torchrl.data import Composite, Unbounded
     from torchrl.envs import DoubleToFloat, GymEnv, TransformedEnv
+    from torchrl.envs.gym_like import default_info_dict_reader
     from torchrl.envs.utils import check_env_specs
 
-    task, _ = task_env
-    env = TransformedEnv(GymEnv(task), DoubleToFloat())
+    task, plain = task_env
+    keys = _info_keys(task)
+    _, info = plain.reset(seed=0)
+    # TorchRL's reader reads each value's ``.dtype``: info must hold numpy scalars.
+    assert all(isinstance(info[k], np.generic) for k in keys), {k: type(info[k]) for k in keys}
+    spec = Composite({k: Unbounded((), dtype=torch.as_tensor(info[k]).dtype) for k in keys})
+    gym_env = GymEnv(task)
+    gym_env.set_info_dict_reader(default_info_dict_reader(keys, spec=spec))
+    env = TransformedEnv(gym_env, DoubleToFloat())
     try:
         check_env_specs(env, seed=0)
+        rollout = env.rollout(3)
+        for key in _info_keys(task):
+            assert rollout[key].shape == (3,), (task, key)
     finally:
         env.close()
 
