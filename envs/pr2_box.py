@@ -363,7 +363,8 @@ class PR2BoxEnv(gym.Env):
             return 0.0
         return self.reward_scale * (height - self.height_threshold)
 
-    def _contacts(self) -> tuple[bool, bool]:
+    def finger_contacts(self) -> tuple[bool, bool]:
+        """Whether the left and the right finger touch the box."""
         con = self.data.contact
         bodies = self.model.geom_bodyid
         b1, b2 = bodies[con.geom1], bodies[con.geom2]
@@ -372,7 +373,7 @@ class PR2BoxEnv(gym.Env):
 
     def _diagnostics(self) -> dict[str, Any]:
         height = float(self.data.site("object0").xpos[2] - self.rest_height)
-        left, right = self._contacts()
+        left, right = self.finger_contacts()
         grasp = left and right
         reward = self.lift_reward(height, grasp)
         grip_distance = float(np.linalg.norm(self.data.site_xpos[self.grip_site] - self.data.site("object0").xpos))

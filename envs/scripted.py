@@ -10,13 +10,18 @@ solves inverse kinematics on the task's model); they are references, not learner
 
 from __future__ import annotations
 
-from typing import Callable, Protocol
+from typing import Protocol
 
 import gymnasium as gym
 import numpy as np
 
+from envs.fetch_lift import FetchLiftEnv
+from envs.pr2_box import GRIP_DOWN, PR2BoxEnv, ik_step
+
 
 class Policy(Protocol):
+    """What a controller is: the task's observation dict in, one action out."""
+
     def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray: ...
 
 
@@ -65,18 +70,15 @@ class PR2LiftController:
     task's own model and state for the grip site's next waypoint, top-down.
     """
 
-    def __init__(self, env, *, hover: float = 0.1, lift: float = 0.12):
-        from envs.pr2_box import GRIP_DOWN, ik_step
-
+    def __init__(self, env: PR2BoxEnv, *, hover: float = 0.1, lift: float = 0.12):
         self.env, self.hover, self.lift = env, hover, lift
-        self._ik, self._down = ik_step, GRIP_DOWN
         self.phase = "above"
         self.timer = self.squeezed = 0
         self.lift_target: np.ndarray | None = None
 
     def _move(self, target: np.ndarray, fingers: float) -> np.ndarray:
         env = self.env
-        dq = self._ik(env.model, env.data, env.grip_site, env.arm_dofs, target, self._down)
+        dq = ik_step(env.model, env.data, env.grip_site, env.arm_dofs, target, GRIP_DOWN)
         return np.append(np.clip(dq / env.joint_step, -1.0, 1.0), fingers)
 
     def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
@@ -95,7 +97,7 @@ class PR2LiftController:
         if self.phase == "close":
             # Squeeze until both fingers touch the box, and a little longer.
             self.timer += 1
-            if all(env._contacts()):
+            if all(env.finger_contacts()):
                 self.squeezed += 1
             if self.squeezed >= 3 or self.timer >= 20:
                 self.phase = "lift"
@@ -104,11 +106,8 @@ class PR2LiftController:
         return self._move(self.lift_target, -1.0)
 
 
-def scripted_policy(env: gym.Env) -> Callable[[dict[str, np.ndarray]], np.ndarray]:
+def scripted_policy(env: gym.Env) -> Policy:
     """A fresh grasp-and-lift controller for ``env`` (any wrapper of a lifting task)."""
-    from envs.fetch_lift import FetchLiftEnv
-    from envs.pr2_box import PR2BoxEnv
-
     base = env.unwrapped
     if isinstance(base, FetchLiftEnv):
         return FetchLiftController()
