@@ -1,13 +1,17 @@
 """PR2 lifting a box: the paper's Figure 2(d) task in MuJoCo, ``EmpowerRL/PR2Box-v0``.
 
 The paper ran this task in Gazebo; this is its MuJoCo counterpart. The scene (floor, table
-with its top at 0.55 m, a 0.06 m cube) is ``envs/assets/pr2_box.xml``; the PR2 (its fixed
-base and torso, head, right arm) and its two-finger gripper are the models that the PyPI
+with its top at 0.635 m, a 0.06 m cube of 0.3 kg drawn at reset from a 0.12 m square in front
+of the right shoulder) is ``envs/assets/pr2_box.xml``; the PR2 (its fixed base and torso,
+head, right arm) and its two-finger gripper are the models that the PyPI
 package ``robosuite-models`` installs (``assets/robots/pr2/robot.xml``,
 ``assets/grippers/pr2_gripper.xml``), attached at load time with :class:`mujoco.MjSpec`
 (no third-party model file is copied here). Changes to those models, and why:
 
 - the left arm is removed and the head made rigid: the task uses one arm;
+- the torso is raised 0.2 m (of the PR2's 0.31 m lift; the model ships it at the bottom);
+- the fingers' damping and friction are lowered and the fingertips coupled to the fingers
+  (an equality constraint standing in for the PR2's linkage);
 - the model's torque motors are replaced by joint position servos (``kp`` per joint,
   critically damped) and the robot's bodies are gravity-compensated, so that an action is
   a joint displacement, as the 4-D Fetch action is a gripper displacement;
