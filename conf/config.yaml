@@ -3,8 +3,8 @@
 defaults:
   - algorithm: ppo
   - reward: none
-  - env: fetch_pick_place
-  - bound: jsd            # used by the empowerment rewards only; envs may pick their own
+  - bound: jsd            # used by the empowerment rewards only; an env may pick its own
+  - env: fetch_pick_place # (env files override bound, so bound comes first)
   - logger: wandb         # CSV is always written; wandb runs offline
   - collector: default
   - _self_
