@@ -1,0 +1,119 @@
+"""Network builders shared by the MI bounds and the intrinsic rewards.
+
+Two shapes from the paper's "Empowerment Implementation" (appendix, Experiment Details):
+
+- :func:`mlp`: fully connected layers, e.g. the JSD/KLD ``T`` network with six hidden layers
+  (512, 512, 216, 128, 64, 32);
+- :class:`GLUStack`: gated linear units (Dauphin et al., 2017), e.g. the VLB network on PR2 with
+  four GLU layers of 256 gates followed by fully connected (128, 64).
+
+Example:
+    >>> import torch
+    >>> net = mlp(6, 1, hidden=(32, 16))
+    >>> net(torch.zeros(5, 6)).shape
+    torch.Size([5, 1])
+    >>> glu = GLUStack(6, gates=8, layers=2)
+    >>> glu(torch.zeros(5, 6)).shape
+    torch.Size([5, 8])
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Literal
+
+import torch
+from torch import nn
+
+Activation = Literal["relu", "elu", "tanh", "silu"]
+
+_ACTIVATIONS: dict[str, type[nn.Module]] = {
+    "relu": nn.ReLU,
+    "elu": nn.ELU,
+    "tanh": nn.Tanh,
+    "silu": nn.SiLU,
+}
+
+
+def activation_class(name: Activation) -> type[nn.Module]:
+    """The ``nn.Module`` class of an activation named in config."""
+    try:
+        return _ACTIVATIONS[name]
+    except KeyError:
+        raise ValueError(
+            f"activation={name!r}: no such activation; choose one of {', '.join(_ACTIVATIONS)}"
+        ) from None
+
+
+def mlp(
+    in_dim: int,
+    out_dim: int,
+    hidden: Sequence[int] = (256,),
+    *,
+    activation: Activation = "relu",
+) -> nn.Sequential:
+    """A fully connected network ``[B, in_dim] -> [B, out_dim]``, linear output.
+
+    Args:
+        in_dim: input width.
+        out_dim: output width.
+        hidden: widths of the hidden layers, in order; ``()`` gives one linear layer.
+        activation: nonlinearity after each hidden layer.
+    """
+    act = activation_class(activation)
+    layers: list[nn.Module] = []
+    width = in_dim
+    for h in hidden:
+        layers += [nn.Linear(width, h), act()]
+        width = h
+    layers.append(nn.Linear(width, out_dim))
+    return nn.Sequential(*layers)
+
+
+class GLUStack(nn.Module):
+    """``layers`` gated linear units, ``[B, in_dim] -> [B, gates]``.
+
+    Each layer is ``h -> (W h + b) * sigmoid(V h + c)`` (Dauphin et al., 2017), the block the
+    paper stacks four times (256 gates) in its PR2 VLB network.
+
+    Example:
+        >>> import torch
+        >>> GLUStack(3, gates=4, layers=2)(torch.ones(2, 3)).shape
+        torch.Size([2, 4])
+    """
+
+    def __init__(self, in_dim: int, *, gates: int = 256, layers: int = 4) -> None:
+        super().__init__()
+        if layers < 1:
+            raise ValueError(f"layers={layers}: a GLU stack needs at least one layer")
+        blocks: list[nn.Module] = []
+        width = in_dim
+        for _ in range(layers):
+            # One Linear producing both halves; nn.GLU splits the last dim into value and gate.
+            blocks += [nn.Linear(width, 2 * gates), nn.GLU(dim=-1)]
+            width = gates
+        self.net = nn.Sequential(*blocks)
+        self.out_dim = gates
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:
+        """``[B, in_dim] -> [B, gates]``."""
+        return self.net(h)
+
+
+def glu_mlp(
+    in_dim: int,
+    out_dim: int,
+    *,
+    glu_layers: int = 4,
+    glu_gates: int = 256,
+    hidden: Sequence[int] = (128, 64),
+    activation: Activation = "relu",
+) -> nn.Sequential:
+    """A GLU stack then an MLP: the paper's PR2 empowerment network when called with defaults.
+
+    ``glu_layers=0`` drops the GLU stack and leaves a plain :func:`mlp`.
+    """
+    if glu_layers == 0:
+        return mlp(in_dim, out_dim, hidden, activation=activation)
+    stack = GLUStack(in_dim, gates=glu_gates, layers=glu_layers)
+    return nn.Sequential(stack, mlp(stack.out_dim, out_dim, hidden, activation=activation))
