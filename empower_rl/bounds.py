@@ -53,7 +53,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from empower_rl.nets import Activation, glu_mlp, mlp
+from empower_rl.nets import Activation, RunningNorm, glu_mlp
 
 __all__ = ["MIBound", "VLBBound", "KLDBound", "JSDBound", "BOUNDS", "make_bound"]
 
@@ -78,6 +78,19 @@ class MIBound(nn.Module):
     def __init__(self, x_dim: int, y_dim: int, z_dim: int) -> None:
         super().__init__()
         self.x_dim, self.y_dim, self.z_dim = int(x_dim), int(y_dim), int(z_dim)
+
+    @torch.no_grad()
+    def update_normalizer(self, x: torch.Tensor, y: torch.Tensor, z: torch.Tensor) -> None:
+        """Pool a batch ``[B, d]`` into the running input moments the networks standardize with.
+
+        Call it on each training batch (RL) or once on the whole data set (benchmark); until
+        it is called the networks see raw inputs.
+        """
+        self._check(x, y, z)
+        self.norm.update(self._net_input(x, y, z))
+
+    def _net_input(self, x: torch.Tensor, y: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        raise NotImplementedError
 
     def loss(
         self,
@@ -187,11 +200,15 @@ class VLBBound(MIBound):
             hidden=tuple(hidden),
             activation=activation,
         )
+        self.norm = RunningNorm(y_dim + z_dim)
         self.log_std_bounds = (float(log_std_bounds[0]), float(log_std_bounds[1]))
+
+    def _net_input(self, x, y, z):
+        return torch.cat([y, z], dim=-1)
 
     def q_params(self, y: torch.Tensor, z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Mean and log-std of q(x | y, z), each ``[B, x_dim]``."""
-        out = self.net(torch.cat([y, z], dim=-1))
+        out = self.net(self.norm(torch.cat([y, z], dim=-1)))
         mean, raw = out.split(self.x_dim, dim=-1)
         lo, hi = self.log_std_bounds
         log_std = lo + 0.5 * (hi - lo) * (torch.tanh(raw) + 1.0)
@@ -227,10 +244,23 @@ class _CriticBound(MIBound):
         z_dim: int,
         *,
         hidden: Sequence[int] = PAPER_T_HIDDEN,
+        glu_layers: int = 0,
+        glu_gates: int = 256,
         activation: Activation = "relu",
     ) -> None:
         super().__init__(x_dim, y_dim, z_dim)
-        self.net = mlp(x_dim + y_dim + z_dim, 1, tuple(hidden), activation=activation)
+        self.net = glu_mlp(
+            x_dim + y_dim + z_dim,
+            1,
+            glu_layers=glu_layers,
+            glu_gates=glu_gates,
+            hidden=tuple(hidden),
+            activation=activation,
+        )
+        self.norm = RunningNorm(x_dim + y_dim + z_dim)
+
+    def _net_input(self, x, y, z):
+        return torch.cat([x, y, z], dim=-1)
 
     def critic(self, x: torch.Tensor, y: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
         """T(x, y, z), ``[...]`` for inputs ``[..., d]`` (leading dims broadcast)."""
@@ -244,7 +274,7 @@ class _CriticBound(MIBound):
             ],
             dim=-1,
         )
-        return self.net(h).squeeze(-1)
+        return self.net(self.norm(h)).squeeze(-1)
 
     def _scores(
         self, x: torch.Tensor, y: torch.Tensor, z: torch.Tensor, x_neg: torch.Tensor | None

@@ -117,3 +117,52 @@ def glu_mlp(
         return mlp(in_dim, out_dim, hidden, activation=activation)
     stack = GLUStack(in_dim, gates=glu_gates, layers=glu_layers)
     return nn.Sequential(stack, mlp(stack.out_dim, out_dim, hidden, activation=activation))
+
+
+class RunningNorm(nn.Module):
+    """Standardizes inputs ``[..., dim]`` with running moments; identity until first updated.
+
+    The bounds' inputs (actions, states, object states; or the benchmark's Y, whose scale grows
+    as Z^2) differ in scale by orders of magnitude, and an unnormalized MLP spends most of its
+    training fitting those scales. Moments are accumulated in float64 over every ``update``
+    (exact pooled mean and variance, so one update on the whole data set equals many on its
+    parts), and saved in ``state_dict``.
+
+    Example:
+        >>> import torch
+        >>> norm = RunningNorm(2)
+        >>> norm.update(torch.tensor([[0.0, 10.0], [2.0, 30.0]]))
+        >>> norm(torch.tensor([[1.0, 20.0]]))
+        tensor([[0., 0.]])
+    """
+
+    def __init__(self, dim: int, *, eps: float = 1e-6) -> None:
+        super().__init__()
+        self.eps = eps
+        self.register_buffer("count", torch.zeros((), dtype=torch.float64))
+        self.register_buffer("mean", torch.zeros(dim, dtype=torch.float64))
+        self.register_buffer("m2", torch.zeros(dim, dtype=torch.float64))
+        self.register_buffer("loc", torch.zeros(dim))
+        self.register_buffer("scale", torch.ones(dim))
+
+    @torch.no_grad()
+    def update(self, h: torch.Tensor) -> None:
+        """Pool the moments of ``h`` ``[..., dim]`` into the running ones (Chan et al.)."""
+        h = h.reshape(-1, h.shape[-1]).to(torch.float64)
+        n = h.shape[0]
+        if n == 0:
+            return
+        mean = h.mean(0)
+        m2 = (h - mean).pow(2).sum(0)
+        tot = self.count + n
+        delta = mean - self.mean
+        self.mean += delta * (n / tot)
+        self.m2 += m2 + delta.pow(2) * (self.count * n / tot)
+        self.count.fill_(tot)
+        self.loc.copy_(self.mean.to(self.loc.dtype))
+        var = self.m2 / self.count.clamp(min=1.0)
+        self.scale.copy_(var.sqrt().clamp(min=self.eps).to(self.scale.dtype))
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:
+        """``(h - mean) / std``, elementwise over the last dim."""
+        return (h - self.loc) / self.scale

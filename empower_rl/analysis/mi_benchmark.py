@@ -101,8 +101,9 @@ def true_average_mi(dim: int, *, sigma_z: float, noise: float) -> float:
 class BenchConfig:
     """Training and evaluation settings; the defaults are what produced docs/mi_benchmark.md."""
 
-    epochs: int = 60
-    batch_size: int = 256
+    steps: int = 6000
+    eval_every: int = 250
+    batch_size: int = 64
     lr: float = 1e-3
     weight_decay: float = 0.0
     val_frac: float = 0.1
@@ -113,13 +114,17 @@ class BenchConfig:
         default_factory=lambda: {"vlb": (256, 256), "kld": (256, 256), "jsd": (256, 256)}
     )
     glu_layers: int = 0
+    glu_gates: int = 256
+    activation: str = "relu"
 
     def bound_kwargs(self, name: str) -> dict:
         """Constructor kwargs for bound ``name`` (the network used in the table)."""
-        kw: dict = {"hidden": tuple(self.hidden[name])}
-        if name == "vlb":
-            kw["glu_layers"] = self.glu_layers
-        return kw
+        return {
+            "hidden": tuple(self.hidden[name]),
+            "activation": self.activation,
+            "glu_layers": self.glu_layers,
+            "glu_gates": self.glu_gates,
+        }
 
 
 def _loss(
@@ -135,10 +140,12 @@ def train_bound(
     cfg: BenchConfig,
     gen: torch.Generator,
 ) -> dict:
-    """Train ``bound`` on ``data`` with Adam, cosine-decayed lr, early stopping on a held-out split.
+    """Train ``bound`` on ``data``: Adam, cosine-decayed lr, early stopping on a held-out split.
 
-    The split's loss is computed with negatives drawn once, so epochs compare on equal terms;
-    the returned bound holds the weights of the best epoch. Returns training diagnostics.
+    Training runs ``cfg.steps`` minibatch steps whatever the data size (a larger set is seen
+    fewer times rather than trained longer, which keeps the grid's cost flat across sizes).
+    Every ``cfg.eval_every`` steps the loss on the split (negatives drawn once, so checks
+    compare on equal terms) decides which weights the returned bound keeps.
     """
     x, y, z = data
     n = x.shape[0]
@@ -149,28 +156,31 @@ def train_bound(
     val_gen = torch.Generator().manual_seed(int(torch.randint(2**31, (1,), generator=gen)))
     xv_neg = sample_x(zv, val_gen, cfg.negatives) if bound.needs_x_neg else None
 
+    bound.update_normalizer(x[tr], y[tr], z[tr])
     opt = torch.optim.Adam(bound.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
-    steps_per_epoch = math.ceil(len(tr) / cfg.batch_size)
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.epochs * steps_per_epoch)
-    best, best_state, best_epoch = math.inf, copy.deepcopy(bound.state_dict()), -1
-    for epoch in range(cfg.epochs):
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=cfg.steps)
+    best, best_state, best_step = math.inf, copy.deepcopy(bound.state_dict()), 0
+    order, pos = tr[torch.randperm(len(tr), generator=gen)], 0
+    for step in range(1, cfg.steps + 1):
+        if pos + cfg.batch_size > len(order):
+            order, pos = tr[torch.randperm(len(tr), generator=gen)], 0
+        idx = order[pos : pos + cfg.batch_size]
+        pos += cfg.batch_size
         bound.train()
-        order = tr[torch.randperm(len(tr), generator=gen)]
-        for i in range(steps_per_epoch):
-            idx = order[i * cfg.batch_size : (i + 1) * cfg.batch_size]
-            loss = _loss(bound, x[idx], y[idx], z[idx], cfg.negatives, gen)
-            opt.zero_grad(set_to_none=True)
-            loss.backward()
-            opt.step()
-            sched.step()
-        bound.eval()
-        with torch.no_grad():
-            v = float(bound.loss(xv, yv, zv, log_px=log_px(xv, zv), x_neg=xv_neg))
-        if v < best:
-            best, best_state, best_epoch = v, copy.deepcopy(bound.state_dict()), epoch
+        loss = _loss(bound, x[idx], y[idx], z[idx], cfg.negatives, gen)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        sched.step()
+        if step % cfg.eval_every == 0 or step == cfg.steps:
+            bound.eval()
+            with torch.no_grad():
+                v = float(bound.loss(xv, yv, zv, log_px=log_px(xv, zv), x_neg=xv_neg))
+            if v < best:
+                best, best_state, best_step = v, copy.deepcopy(bound.state_dict()), step
     bound.load_state_dict(best_state)
     bound.eval()
-    return {"best_val_loss": best, "best_epoch": best_epoch}
+    return {"best_val_loss": best, "best_step": best_step, "epochs_seen": cfg.steps * cfg.batch_size / len(tr)}
 
 
 @torch.no_grad()
@@ -289,7 +299,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--noise", type=float, default=0.5, help="n, the std of f")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", default=None, help="write the rows here")
-    p.add_argument("--epochs", type=int, default=d.epochs)
+    p.add_argument("--steps", type=int, default=d.steps, help="minibatch steps per training")
     p.add_argument("--batch-size", type=int, default=d.batch_size)
     p.add_argument("--lr", type=float, default=d.lr)
     p.add_argument("--negatives", type=int, default=d.negatives, help="x~ per positive (KLD/JSD)")
@@ -312,7 +322,7 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
     a = parse_args(argv)
     torch.set_num_threads(a.threads)
     cfg = BenchConfig(
-        epochs=a.epochs,
+        steps=a.steps,
         batch_size=a.batch_size,
         lr=a.lr,
         negatives=a.negatives,
@@ -333,7 +343,7 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
         r = rows[-1]
         tqdm.write(
             f"{b} d={d} n={s}: rmse {r['rmse']:.4f} (paper {r['paper_rmse']}) "
-            f"corr {r['corr']:.3f} bias {r['bias']:+.4f} [{r['seconds']:.0f}s, best epoch {r['best_epoch']}]",
+            f"corr {r['corr']:.3f} bias {r['bias']:+.4f} [{r['seconds']:.0f}s, best step {r['best_step']}]",
             file=sys.stderr,
         )
         if a.json:  # rewrite after every cell so an interrupted run keeps what it finished
