@@ -105,15 +105,15 @@ class BenchConfig:
     eval_every: int = 250
     batch_size: int = 64
     lr: float = 1e-3
-    weight_decay: float = 0.0
+    weight_decay: float = 1e-4
     val_frac: float = 0.1
-    negatives: int = 4
-    eval_z: int = 512
+    negatives: int = 2
+    eval_z: int = 256
     eval_k: int = 4096
     hidden: dict[str, tuple[int, ...]] = field(
-        default_factory=lambda: {"vlb": (256, 256), "kld": (256, 256), "jsd": (256, 256)}
+        default_factory=lambda: {"vlb": (128,), "kld": (128,), "jsd": (128,)}
     )
-    glu_layers: int = 0
+    glu_layers: int = 2
     glu_gates: int = 256
     activation: str = "relu"
 
@@ -222,8 +222,11 @@ def run_cell(
     data = sample_joint(size, dim, sigma_z=sigma_z, noise=noise, gen=gen)
     bound = make_bound(name, dim, dim, dim, **cfg.bound_kwargs(name))
     info = train_bound(bound, data, cfg, gen)
-    z_eval = sigma_z * torch.randn(cfg.eval_z, dim, generator=gen)
-    est = estimate_cmi(bound, z_eval, k=cfg.eval_k, noise=noise, gen=gen)
+    # The held-out z and their (x, y) draws depend on (seed, dim) only: every bound and size
+    # is scored on the same points, so the cells of a row compare paired, not by luck.
+    eval_gen = torch.Generator().manual_seed(seed * 1_000_003 + 10_000_019 * dim)
+    z_eval = sigma_z * torch.randn(cfg.eval_z, dim, generator=eval_gen)
+    est = estimate_cmi(bound, z_eval, k=cfg.eval_k, noise=noise, gen=eval_gen)
     truth = true_cmi(z_eval, noise)
     err = est - truth
     paper = PAPER_TABLE_I.get((dim, size), {}).get(name)
@@ -303,7 +306,10 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--batch-size", type=int, default=d.batch_size)
     p.add_argument("--lr", type=float, default=d.lr)
     p.add_argument("--negatives", type=int, default=d.negatives, help="x~ per positive (KLD/JSD)")
-    p.add_argument("--hidden", nargs="+", type=int, default=None, help="hidden widths, all bounds")
+    p.add_argument("--hidden", nargs="+", type=int, default=None, help="hidden widths after the GLU stack, all bounds")
+    p.add_argument("--glu-layers", type=int, default=d.glu_layers, help="GLU layers (0: plain MLP)")
+    p.add_argument("--glu-gates", type=int, default=d.glu_gates)
+    p.add_argument("--weight-decay", type=float, default=d.weight_decay)
     p.add_argument("--eval-z", type=int, default=d.eval_z, help="held-out z values")
     p.add_argument("--eval-k", type=int, default=d.eval_k, help="(x, y) draws per held-out z")
     p.add_argument("--threads", type=int, default=1, help="torch threads")
@@ -326,6 +332,9 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
         batch_size=a.batch_size,
         lr=a.lr,
         negatives=a.negatives,
+        weight_decay=a.weight_decay,
+        glu_layers=a.glu_layers,
+        glu_gates=a.glu_gates,
         eval_z=a.eval_z,
         eval_k=a.eval_k,
     )
