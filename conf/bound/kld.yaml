@@ -1,0 +1,9 @@
+# KLD: NWJ critic, E_p[T] - E_{pi(a|s) p(s^ex'|s)}[e^(T-1)], reward T - 1 (paper eq. ConditionalKLD).
+# The empowerment reward calls this partial with x_dim/y_dim/z_dim from the specs.
+# Network: the paper's T network, six FC layers (512, 512, 216, 128, 64, 32).
+_target_: empower_rl.bounds.KLDBound
+_partial_: true
+hidden: [512, 512, 216, 128, 64, 32]
+glu_layers: 0
+glu_gates: 256
+activation: relu
