@@ -177,3 +177,14 @@ def test_benchmark_cli_writes_rows_and_table(tmp_path: Path):
         assert {"bound", "dim", "size", "true_mi", "rmse"} <= set(r)
         assert math.isfinite(r["rmse"])
     assert "| dim | true avg MI" in buf.getvalue()
+
+
+def test_docstring_examples_run():
+    import doctest
+
+    import empower_rl.bounds
+    import empower_rl.nets
+
+    for mod in (empower_rl.bounds, empower_rl.nets):
+        res = doctest.testmod(mod)
+        assert res.failed == 0 and res.attempted > 0, mod.__name__
