@@ -177,6 +177,10 @@ def test_benchmark_cli_writes_rows_and_table(tmp_path: Path):
         assert {"bound", "dim", "size", "true_mi", "rmse"} <= set(r)
         assert math.isfinite(r["rmse"])
     assert "| dim | true avg MI" in buf.getvalue()
+    buf = io.StringIO()
+    with redirect_stdout(buf):
+        again = mb.main(["--table-from", str(out)])
+    assert again == saved and "of 0 cells" in buf.getvalue()  # size 800 is not in Table I
 
 
 def test_docstring_examples_run():

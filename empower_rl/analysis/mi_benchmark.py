@@ -313,6 +313,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--eval-z", type=int, default=d.eval_z, help="held-out z values")
     p.add_argument("--eval-k", type=int, default=d.eval_k, help="(x, y) draws per held-out z")
     p.add_argument("--threads", type=int, default=1, help="torch threads")
+    p.add_argument("--table-from", default=None, metavar="JSON", help="print the table of a saved run; train nothing")
     return p.parse_args(argv)
 
 
@@ -326,6 +327,13 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
     from tqdm import tqdm
 
     a = parse_args(argv)
+    if a.table_from:
+        with open(a.table_from) as fh:
+            rows = json.load(fh)
+        bounds = [b for b in a.bounds if any(r["bound"] == b for r in rows)]
+        print(format_table(rows, bounds))
+        print(f"\n{summary(rows)}; training+evaluation {sum(r['seconds'] for r in rows):.0f} s summed over cells")
+        return rows
     torch.set_num_threads(a.threads)
     cfg = BenchConfig(
         steps=a.steps,
