@@ -31,6 +31,10 @@ benchmark) the caller passes in, so no bound knows the policy:
 Negatives x~ ~ p(x|z) for KLD/JSD are paired with the positive's (y, z): that is how the
 product p(x|z) p(y|z) is sampled given z (the policy resamples an action at s_t in RL).
 
+Every bound standardizes its network input with running moments (:class:`RunningNorm`):
+call ``update_normalizer(x, y, z)`` on each training batch before ``loss`` (RL) or once on
+the whole data set (benchmark); the moments live in ``state_dict``.
+
 A conditional MI per z, I(X; Y | Z = z), is the average of ``pointwise`` over several
 (x, y) ~ p(x, y | z); :meth:`MIBound.conditional_mi` does that average for ``[K, B, d]``
 inputs (K draws for each of B values of z).
