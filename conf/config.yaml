@@ -2,9 +2,9 @@
 #   python train.py reward=empowerment_icm env=pr2_box bound=vlb
 defaults:
   - algorithm: ppo
-  - reward: none
+  - reward: empowerment_icm   # the paper's method
   - bound: jsd            # used by the empowerment rewards only; an env may pick its own
-  - env: fetch_pick_place # (env files override bound, so bound comes first)
+  - env: fetch_box        # (env files override bound, so bound comes first)
   - logger: wandb         # CSV is always written; wandb runs offline
   - collector: default
   - _self_

@@ -46,6 +46,7 @@ def env():
     e.close(raise_if_closed=False)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("reward,bound", COMPONENTS, ids=lambda x: x)
 def test_contract(make_cfg, env, reward, bound):
     comp, cfg = component(make_cfg, reward, bound, env)
@@ -118,13 +119,21 @@ def test_adaptive_weight_follows_the_env_averaged_icm_reward_per_step():
 
 
 def synthetic(n=512, moves=True, seed=0):
-    """Transitions whose next object state depends on the action (moves) or not."""
+    """Transitions of a TanhNormal policy (as PPO's records them) whose next object state
+    depends on the action (``moves``) or not."""
+    from torchrl.modules import TanhNormal
+
     g = torch.Generator().manual_seed(seed)
-    obs, obj = torch.randn(n, 6, generator=g), torch.randn(n, 3, generator=g)
-    action = torch.rand(n, 2, generator=g) * 2 - 1
+    obj = torch.randn(n, 3, generator=g)
+    obs = torch.cat([obj, torch.randn(n, 3, generator=g)], -1)  # the state includes the object
+    loc, scale = 0.5 * torch.tanh(obs[:, 3:5]), torch.full((n, 2), 0.4)
+    dist = TanhNormal(loc, scale, low=-1.0, high=1.0)
+    torch.manual_seed(seed)
+    action = dist.sample()
     noise = 0.05 * torch.randn(n, 3, generator=g)
     nxt = obj + (torch.cat([action, action[:, :1]], -1) * 0.5 if moves else 0) + noise
-    return TensorDict({"observation": obs, "object_state": obj, "action": action,
+    return TensorDict({"observation": obs, "object_state": obj, "action": action, "loc": loc, "scale": scale,
+                       "action_log_prob": dist.log_prob(action),
                        "next": {"object_state": nxt, "observation": obs}}, [n])
 
 
@@ -153,6 +162,7 @@ def test_rnd_reward_falls_on_repeated_observations():
     assert reward(td.clone())["next", "intrinsic", "rnd"].mean() < 0.3 * before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("bound", ["vlb", "kld", "jsd"])
 def test_empowerment_is_zero_without_interaction_and_positive_with_it(make_cfg, bound):
     from empower_rl.rewards.empowerment import EmpowermentReward
@@ -164,9 +174,10 @@ def test_empowerment_is_zero_without_interaction_and_positive_with_it(make_cfg, 
         torch.manual_seed(0)
         reward = EmpowermentReward(observation_spec=SPEC, action_spec=ACTION, bound=bound_factory,
                                    negatives=4, lr=1e-3)
-        train, held_out = synthetic(2048, moves, seed=1), synthetic(1024, moves, seed=2)
-        for _ in range(300):
-            reward.update(train)
+        # fresh transitions every step, as each collected batch is in training
+        for step in range(300):
+            reward.update(synthetic(256, moves, seed=10 + step))
+        held_out = synthetic(1024, moves, seed=1)
         estimates[moves] = float(reward(held_out)["next", "intrinsic", "empowerment"].mean())
     assert abs(estimates[False]) < 0.25, estimates
     assert estimates[True] > 1.0, estimates

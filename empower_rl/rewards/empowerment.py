@@ -74,8 +74,10 @@ class EmpowermentReward(IntrinsicReward):
         self.bound = bound(x_dim=self.action_dim, y_dim=y_dim, z_dim=z_dim)
         self.negatives = negatives
         space = action_spec.space
-        self.register_buffer("low", torch.as_tensor(space.low, dtype=torch.float32).expand(self.action_dim).clone())
-        self.register_buffer("high", torch.as_tensor(space.high, dtype=torch.float32).expand(self.action_dim).clone())
+        # the bounds of one env's action (a batched env's spec carries leading env dims)
+        for end, value in (("low", space.low), ("high", space.high)):
+            value = torch.as_tensor(value, dtype=torch.float32).expand(action_spec.shape)
+            self.register_buffer(end, value.reshape(-1, self.action_dim)[0].clone())
 
     # (x, y, z) = (a_t, s^ex_{t+1}, s_t), flattened to [N, d]
     def _xyz(self, td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
