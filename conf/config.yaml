@@ -14,6 +14,9 @@ seed: 0                   # env resets, network init and action sampling
 device: cpu               # where the networks train (collector envs always step on CPU)
 resume: null              # a run directory or checkpoint .pt to continue from
 checkpoint_every_frames: 100000
+evaluation:               # the deterministic policy, extrinsic return and success only
+  every_frames: 100000    # null: never (the end of training always evaluates when set)
+  episodes: 10
 progress: true            # the console progress bar
 
 hydra:

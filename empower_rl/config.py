@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
@@ -72,6 +72,10 @@ def validate(cfg: DictConfig) -> None:
         raise ConfigError(
             f"checkpoint_every_frames={cfg.checkpoint_every_frames}: must be a positive integer or null"
         )
+    for key in ("evaluation.every_frames", "evaluation.episodes"):
+        value = OmegaConf.select(cfg, key)
+        if value is not None and (not isinstance(value, int) or value <= 0):
+            raise ConfigError(f"{key}={value}: must be a positive integer" + (" or null" if "every" in key else ""))
     if cfg.resume is not None:
         checkpoint.resolve(cfg.resume)
 

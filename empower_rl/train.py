@@ -24,6 +24,7 @@ from tensordict import TensorDictBase
 from empower_rl import checkpoint
 from empower_rl.config import ConfigError, check_run_dir, validate
 from empower_rl.envs import make_collector, probe_specs
+from empower_rl.evaluate import Evaluator
 from empower_rl.logging import RunLogger
 from empower_rl.rewards import MissingKeyError
 
@@ -85,6 +86,34 @@ def run_identity(cfg: DictConfig) -> tuple[str, str, list[str]]:
     return f"{algo}-{reward}-{cfg.env.name}-s{cfg.seed}", group, tags + list(cfg.logger.tags)
 
 
+def build_pieces(cfg: DictConfig):
+    """The env config, reward pipeline and algorithm of ``cfg``, shapes read from the specs."""
+    env_cfg = OmegaConf.to_container(cfg.env, resolve=True)
+    specs = probe_specs(env_cfg)
+    try:
+        reward = build(cfg.reward, observation_spec=specs.observation_spec, action_spec=specs.action_spec)
+    except MissingKeyError as err:
+        raise ConfigError(f"env={cfg.env.name} (task {cfg.env.task}): {err}") from err
+    finally:
+        specs.close(raise_if_closed=False)
+    algorithm = build(cfg.algorithm, observation_spec=specs.observation_spec, action_spec=specs.action_spec,
+                      policy_keys=env_cfg["policy_keys"], device=cfg.device)
+    return env_cfg, reward, algorithm
+
+
+def update(batch: TensorDictBase, reward, algorithm, *, frames: int) -> tuple[TensorDictBase, dict[str, float]]:
+    """Intrinsic rewards on the collected batch, then update_rewards and update_policy.
+
+    An on-policy algorithm trains on the batch as mixed here; a replay algorithm
+    (``algorithm.replay``) stores it, recomputes the rewards on each sample with the current
+    networks and trains the reward networks on those samples itself.
+    """
+    batch = reward.apply(batch, frames=frames)
+    metrics = {} if getattr(algorithm, "replay", False) else reward.update(batch, frames=frames)
+    metrics.update(algorithm.update(batch, reward=reward, frames=frames))
+    return batch, metrics
+
+
 def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, float]:
     """Train as ``cfg`` says, writing logs and checkpoints into ``run_dir``; return the last
     metrics. ``run_dir`` defaults to Hydra's output directory."""
@@ -92,17 +121,7 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
     run_dir = Path(run_dir or _hydra_run_dir())
     check_run_dir(run_dir, cfg.resume)
     seed_everything(cfg.seed)
-    env_cfg = OmegaConf.to_container(cfg.env, resolve=True)
-    specs = probe_specs(env_cfg)
-    try:
-        reward = build(cfg.reward, observation_spec=specs.observation_spec, action_spec=specs.action_spec)
-    except MissingKeyError as err:
-        raise ConfigError(f"env={cfg.env.name} (task {cfg.env.task}): {err}") from err
-    algorithm = build(
-        cfg.algorithm, observation_spec=specs.observation_spec, action_spec=specs.action_spec,
-        policy_keys=env_cfg["policy_keys"], device=cfg.device,
-    )
-    specs.close(raise_if_closed=False)
+    env_cfg, reward, algorithm = build_pieces(cfg)
     frames = 0
     if cfg.resume is not None:
         state = checkpoint.load(cfg.resume)
@@ -111,56 +130,73 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
         checkpoint.set_rng_state(state["rng"])
         frames = int(state["frames"])
 
-    def save(name: str = checkpoint.LAST) -> None:
+    def save() -> None:
         checkpoint.save(run_dir, {"algorithm": algorithm.state_dict(), "reward": reward.state_dict(),
                                   "frames": frames, "rng": checkpoint.rng_state(),
-                                  "config": OmegaConf.to_container(cfg, resolve=True)}, name=name)
+                                  "config": OmegaConf.to_container(cfg, resolve=True)})
 
-    col = cfg.collector
+    col, ev = cfg.collector, cfg.evaluation
     name, group, tags = run_identity(cfg)
     logger = RunLogger(
         run_dir, backends=list(cfg.logger.backends), name=name, project=cfg.logger.project,
         group=group, tags=tags, config={**OmegaConf.to_container(cfg, resolve=True), "bound_used": bound_used(cfg)},
         total_frames=col.total_frames, start_frame=frames, progress=cfg.progress,
     )
-    metrics: dict[str, float] = {}
     if frames >= col.total_frames:
         logger.close()
-        return metrics
+        return {}
     collector = make_collector(
         env_cfg, algorithm.policy, num_envs=col.num_envs, num_workers=col.num_workers,
         frames_per_batch=col.frames_per_batch, total_frames=col.total_frames - frames,
         seed=cfg.seed + frames, device=cfg.device,
     )
-    next_checkpoint = frames + (cfg.checkpoint_every_frames or col.total_frames)
-    tic = time.perf_counter()
+    evaluate = Evaluator(env_cfg, episodes=ev.episodes, seed=cfg.seed + 1) if ev.every_frames else None
+    every = Every(cfg.checkpoint_every_frames, frames), Every(ev.every_frames, frames)
+    tic, metrics = time.perf_counter(), {}
     try:
         for batch in collector:  # collect
             collected = time.perf_counter()
-            batch = reward.apply(batch.to(cfg.device), frames=frames)  # intrinsic rewards, mixed
-            metrics = reward.update(batch, frames=frames)  # update_rewards
-            metrics.update(algorithm.update(batch))  # update_policy
+            batch, metrics = update(batch.to(cfg.device), reward, algorithm, frames=frames)
             collector.update_policy_weights_()
             frames += batch.numel()
             toc = time.perf_counter()
             metrics.update(episode_metrics(batch, env_cfg.get("success_key")))
             metrics.update({"perf/frames_per_s": batch.numel() / (toc - tic),
                             "perf/collect_s": collected - tic, "perf/update_s": toc - collected})
-            tic = toc
+            if evaluate is not None and (every[1].due(frames) or frames >= col.total_frames):
+                metrics.update(evaluate(algorithm.policy))
             logger.log(metrics, step=frames)  # log
-            logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in
-                                           ("train/episode_return", "train/success_rate") if k in metrics})
-            if frames >= next_checkpoint:  # checkpoint
+            logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in PROGRESS if k in metrics})
+            if every[0].due(frames):  # checkpoint
                 save()
-                next_checkpoint += cfg.checkpoint_every_frames or col.total_frames
+            tic = time.perf_counter()
     except KeyboardInterrupt:
         save()  # an interrupted run keeps every frame it trained on
         raise
     finally:
         collector.shutdown()
         logger.close()
+        if evaluate is not None:
+            evaluate.close()
     save()
     return metrics
+
+
+PROGRESS = ("train/episode_return", "train/success_rate", "eval/success_rate")
+
+
+class Every:
+    """``due(frames)`` is true once each time ``frames`` passes a multiple of ``period``."""
+
+    def __init__(self, period: int | None, start: int) -> None:
+        self.period = period
+        self.next = (start // period + 1) * period if period else None
+
+    def due(self, frames: int) -> bool:
+        if self.next is None or frames < self.next:
+            return False
+        self.next = (frames // self.period + 1) * self.period
+        return True
 
 
 def _hydra_run_dir() -> str:

@@ -40,4 +40,6 @@ TINY = (
     "algorithm.epochs=1",
     "algorithm.minibatch_size=50",
     "checkpoint_every_frames=100",
+    "evaluation.every_frames=200",
+    "evaluation.episodes=2",
 )

@@ -25,6 +25,8 @@ def scalars(run_dir: Path, name: str) -> list[tuple[int, float]]:
 def test_tiny_run_trains_logs_and_checkpoints(make_cfg, tmp_path):
     metrics = run(make_cfg(*TINY), run_dir=tmp_path)
     assert metrics["perf/frames_per_s"] > 0
+    assert 0.0 <= metrics["eval/success_rate"] <= 1.0  # the last batch always evaluates
+    assert [s for s, _ in scalars(tmp_path, "eval/episode_return")] == [200]
     assert [s for s, _ in scalars(tmp_path, "loss/policy")] == [100, 200]
     state = checkpoint.load(tmp_path)
     assert state["frames"] == 200
@@ -61,8 +63,8 @@ def test_interrupted_run_keeps_a_checkpoint_and_resumes_in_place(make_cfg, tmp_p
     calls = {"n": 0}
     original = PPO.update
 
-    def update_then_interrupt(self, batch):
-        out = original(self, batch)
+    def update_then_interrupt(self, batch, **kwargs):
+        out = original(self, batch, **kwargs)
         calls["n"] += 1
         if calls["n"] == 1:
             raise KeyboardInterrupt

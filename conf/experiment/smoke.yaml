@@ -9,3 +9,6 @@ algorithm:
   epochs: 2
   minibatch_size: 200
 checkpoint_every_frames: 1000
+evaluation:
+  every_frames: 1000
+  episodes: 2

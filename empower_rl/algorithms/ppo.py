@@ -122,8 +122,12 @@ class PPO(nn.Module):
     def set_extra_state(self, state: dict) -> None:
         self.optimizer.load_state_dict(state["optimizer"])
 
-    def update(self, batch: TensorDictBase) -> dict[str, float]:
-        """PPO epochs over one collected batch ``[num_envs, T]``; returns mean losses."""
+    #: on-policy: trains on each collected batch as the trainer mixed it (no replay buffer)
+    replay = False
+
+    def update(self, batch: TensorDictBase, *, reward=None, frames: int = 0) -> dict[str, float]:
+        """PPO epochs over one collected batch ``[num_envs, T]``; returns mean losses.
+        ``reward``/``frames`` are the replay algorithms' (rewards are already in ``batch``)."""
         with torch.no_grad():
             self.advantage(batch)
         flat = batch.reshape(-1)
