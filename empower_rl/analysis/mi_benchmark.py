@@ -229,7 +229,9 @@ def run_cell(
     est = estimate_cmi(bound, z_eval, k=cfg.eval_k, noise=noise, gen=eval_gen)
     truth = true_cmi(z_eval, noise)
     err = est - truth
-    paper = PAPER_TABLE_I.get((dim, size), {}).get(name)
+    # Table I is for sigma_z = 1, n = 0.5 only; other settings have nothing to compare with.
+    papers_setting = (sigma_z, noise) == (1.0, 0.5)
+    paper = PAPER_TABLE_I.get((dim, size), {}).get(name) if papers_setting else None
     rmse = float(err.pow(2).mean().sqrt())
     return {
         "bound": name,
