@@ -26,6 +26,8 @@ from omegaconf import OmegaConf
 from empower_rl.config import CONF_DIR
 
 TASK = "EmpowerRL/FetchPickAndPlace-v0"
+# SB3 has no intrinsic reward: both sides train PPO on the task reward alone
+BASE = ["env=fetch_pick_place", "reward=none", "evaluation.every_frames=null"]
 
 
 def ours(frames: int, overrides: list[str]) -> float:
@@ -33,7 +35,7 @@ def ours(frames: int, overrides: list[str]) -> float:
     from empower_rl.train import run
 
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        cfg = compose("config", overrides=["logger=csv", "progress=false", "checkpoint_every_frames=null",
+        cfg = compose("config", overrides=[*BASE, "logger=csv", "progress=false", "checkpoint_every_frames=null",
                                            f"collector.total_frames={frames}", *overrides])
     with tempfile.TemporaryDirectory() as run_dir:
         run(cfg, run_dir=run_dir)
@@ -93,7 +95,7 @@ def main(argv: list[str] | None = None) -> None:
     torch.set_num_threads(args.threads)
 
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        cfg = compose("config")
+        cfg = compose("config", overrides=BASE)
     per_batch, algo = cfg.collector.frames_per_batch, cfg.algorithm
     results: dict[str, list[float]] = {"ours": [], "sb3": []}
     for r in range(args.rounds):
