@@ -92,3 +92,17 @@ def test_unknown_option_names_the_group_and_the_choices():
     with pytest.raises(ConfigError, match=r"reward=icn: no such reward"):
         check_group_choices(["seed=0,1", "reward=none,icn"])
     check_group_choices(["env=fetch_pick_place", "seed=3", "collector.num_envs=4"])
+
+
+@pytest.mark.parametrize("reward,used", [("none", False), ("icm", False), ("rnd", False),
+                                         ("empowerment", True), ("empowerment_icm", True)])
+def test_a_bound_no_reward_reads_is_recorded_as_unused(make_cfg, reward, used):
+    from empower_rl.train import bound_used
+
+    assert bound_used(make_cfg(f"reward={reward}", "bound=vlb")) is used
+
+
+def test_env_picks_the_papers_bound_unless_the_command_line_does(make_cfg):
+    assert make_cfg("env=pr2_box").bound._target_.endswith("VLBBound")
+    assert make_cfg("env=fetch_box").bound._target_.endswith("JSDBound")
+    assert make_cfg("env=pr2_box", "bound=kld").bound._target_.endswith("KLDBound")
