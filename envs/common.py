@@ -37,3 +37,17 @@ def check_action(task: str, action: np.ndarray, shape: tuple[int, ...]) -> np.nd
     if not np.all(np.isfinite(action)):
         raise ValueError(f"{task}: action {action.tolist()} has NaN or inf; expected finite values, shape {tuple(shape)}")
     return action
+
+
+def settle_fetch_object(env, substeps: int) -> None:
+    """Let a Fetch task's object come to rest on the table at reset, the robot held still.
+
+    ``mj_resetData`` moved the mocap to its model default: put it back on the gripper first,
+    or the settling steps would drag the arm away. Afterwards the object's velocity is
+    zeroed, so the first ``object_state`` is the object at rest and robot motion alone
+    leaves it unchanged from step 0.
+    """
+    env._utils.reset_mocap2body_xpos(env.model, env.data)
+    mujoco.mj_step(env.model, env.data, nstep=substeps)
+    env.data.qvel[env.model.joint("object0:joint").dofadr[0] :][:6] = 0.0
+    mujoco.mj_forward(env.model, env.data)

@@ -36,7 +36,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.fetch_env import MujocoFetchEnv
 
-from envs.common import OBJECT_STATE_DIM, check_action, object_state
+from envs.common import OBJECT_STATE_DIM, check_action, object_state, settle_fetch_object
 from envs.fetch_obs import FastFetchObservations
 
 #: The Fetch scene that gymnasium-robotics installs; its object is edited at load time.
@@ -156,14 +156,7 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
 
     def _reset_sim(self) -> bool:
         super()._reset_sim()
-        # mj_resetData moved the mocap to its model default; put it back on the gripper,
-        # or the settling steps below would drag the arm away.
-        self._utils.reset_mocap2body_xpos(self.model, self.data)
-        # Let contacts settle with the robot held by its mocap, so the first object_state
-        # is the object at rest and robot motion alone leaves it unchanged from step 0.
-        mujoco.mj_step(self.model, self.data, nstep=self.settle_substeps)
-        self.data.qvel[self.model.joint("object0:joint").dofadr[0] :][:6] = 0.0
-        mujoco.mj_forward(self.model, self.data)
+        settle_fetch_object(self, self.settle_substeps)
         return True
 
     def _render_callback(self) -> None:

@@ -16,12 +16,11 @@ observation, goal sampling); what changes:
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.pick_and_place import MujocoFetchPickAndPlaceEnv
 
-from envs.common import OBJECT_STATE_DIM, check_action, object_state
+from envs.common import OBJECT_STATE_DIM, check_action, object_state, settle_fetch_object
 from envs.fetch_obs import FastFetchObservations
 
 TASK_ID = "EmpowerRL/FetchPickAndPlace-v0"
@@ -61,12 +60,7 @@ class FetchPickAndPlaceEnv(FastFetchObservations, MujocoFetchPickAndPlaceEnv):
 
     def _reset_sim(self):
         super()._reset_sim()
-        # mj_resetData moved the mocap to its model default; put it back on the gripper,
-        # or the settling steps would drag the arm away.
-        self._utils.reset_mocap2body_xpos(self.model, self.data)
-        mujoco.mj_step(self.model, self.data, nstep=self.settle_substeps)
-        self.data.qvel[self.model.joint("object0:joint").dofadr[0] :][:6] = 0.0
-        mujoco.mj_forward(self.model, self.data)
+        settle_fetch_object(self, self.settle_substeps)
         return True
 
     def _get_obs(self):
