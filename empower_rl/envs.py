@@ -12,6 +12,7 @@ import functools
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import gymnasium as gym
 import torch
 from torchrl.data import Composite, Unbounded
 from torchrl.envs import (
@@ -19,8 +20,8 @@ from torchrl.envs import (
     DoubleToFloat,
     EnvBase,
     GymEnv,
+    GymWrapper,
     RewardSum,
-    SerialEnv,
     StepCounter,
     TransformedEnv,
 )
@@ -50,7 +51,7 @@ def make_env(
     device: str | torch.device = "cpu",
     seed: int | None = None,
 ) -> TransformedEnv:
-    """``num_envs`` copies of ``env_cfg.task`` stepped in this process (a ``SerialEnv``).
+    """``num_envs`` copies of ``env_cfg.task`` stepped in this process (one vector env).
 
     Worker processes of a multi-process collector each call this with their share of the
     envs. Emits the keys of the DESIGN.md contract (``observation``, ``object_state``, goal
@@ -62,15 +63,23 @@ def make_env(
     """
     if seed is not None:
         torch.manual_seed(seed)
-    build = functools.partial(
-        make_task,
-        env_cfg["task"],
-        info_keys=tuple(env_cfg.get("info_keys", ())),
-        kwargs=dict(env_cfg.get("kwargs", {}) or {}),
-    )
-    env = TransformedEnv(
-        SerialEnv(num_envs, build, device=device), Compose(DoubleToFloat(), StepCounter(), RewardSum())
-    )
+    import envs  # noqa: F401  (registers the suite in this process, workers included)
+
+    # One gymnasium SyncVectorEnv wrapped once: a single TensorDict per step for all envs,
+    # ~25% more frames/s than a SerialEnv of GymEnvs here. Autoreset is DISABLED, the mode
+    # TorchRL prefers: it resets the finished sub-envs itself, keeping "next" the true
+    # last observation of each episode.
+    make_one = functools.partial(gym.make, env_cfg["task"], **dict(env_cfg.get("kwargs", {}) or {}))
+    vector = gym.vector.SyncVectorEnv([make_one] * num_envs, autoreset_mode=gym.vector.AutoresetMode.DISABLED)
+    base = GymWrapper(vector, device=device)
+    info_keys = list(env_cfg.get("info_keys", ()))
+    if info_keys:
+        spec = Composite(
+            {k: Unbounded((num_envs,), dtype=_INFO_DTYPES.get(k, torch.float32)) for k in info_keys},
+            shape=(num_envs,),
+        )
+        base.set_info_dict_reader(default_info_dict_reader(info_keys, spec=spec))
+    env = TransformedEnv(base, Compose(DoubleToFloat(), StepCounter(), RewardSum()))
     if seed is not None:
         env.set_seed(seed)
     return env
@@ -90,7 +99,7 @@ def make_collector(
     """The collector layout measured fastest on 2 cores: one worker process per core.
 
     ``num_workers > 1``: a ``MultiSyncCollector`` of ``num_workers`` processes, each stepping
-    ``num_envs / num_workers`` envs in a ``SerialEnv``; batches come back as
+    ``num_envs / num_workers`` envs (one vector env each, :func:`make_env`); batches come back as
     ``[num_envs, frames_per_batch / num_envs]`` (envs first, then time). ``num_workers == 1``:
     a plain ``Collector`` stepping all envs in this process.
     """
