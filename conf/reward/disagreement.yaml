@@ -9,3 +9,5 @@ components:
     members: 5
     hidden: [256]
     lr: 1.0e-3
+    epochs: 1             # passes over each batch (replay learners: each sample)
+    minibatch_size: 1000

@@ -10,3 +10,5 @@ components:
     negatives: 1          # policy samples per transition for the critic bounds
     state_keys: [observation]
     lr: 3.0e-4
+    epochs: 1             # passes over each batch (replay learners: each sample)
+    minibatch_size: 1000

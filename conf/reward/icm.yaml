@@ -8,3 +8,5 @@ components:
     _partial_: true
     hidden: [256]
     lr: 1.0e-3
+    epochs: 1             # passes over each batch (replay learners: each sample)
+    minibatch_size: 1000

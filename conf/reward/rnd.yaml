@@ -10,3 +10,5 @@ components:
     hidden: [256, 256]
     features: 64
     lr: 1.0e-4
+    epochs: 1             # passes over each batch (replay learners: each sample)
+    minibatch_size: 1000

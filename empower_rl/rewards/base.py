@@ -11,7 +11,7 @@ with it:
 
 It writes ``("next", "intrinsic", <name>)`` (float32, shape ``[*B]``) and declares it in the
 env's observation spec; :meth:`loss` trains its networks and returns named losses;
-:meth:`update` takes one optimizer step on a batch. Optimizer state travels with the module's
+:meth:`update` trains on a batch (``epochs`` passes of ``minibatch_size`` steps). Optimizer state travels with the module's
 ``state_dict`` (``get_extra_state``), so a checkpoint of the reward restores training exactly.
 """
 
@@ -50,11 +50,13 @@ class IntrinsicReward(Transform, abc.ABC):
     #: the name under ``("next", "intrinsic")`` and in logged metrics
     name: str = "intrinsic"
 
-    def __init__(self, *, name: str | None = None, lr: float = 1e-3) -> None:
+    def __init__(
+        self, *, name: str | None = None, lr: float = 1e-3, epochs: int = 1, minibatch_size: int | None = None
+    ) -> None:
         super().__init__(in_keys=[], out_keys=[])
         if name is not None:
             self.name = name
-        self.lr = lr
+        self.lr, self.epochs, self.minibatch_size = lr, epochs, minibatch_size
         self._optimizer: torch.optim.Optimizer | None = None
 
     @property
@@ -104,16 +106,28 @@ class IntrinsicReward(Transform, abc.ABC):
         return self._optimizer
 
     def update(self, td: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
-        """One optimizer step on ``td``; returns the losses as floats for logging."""
-        losses = self.loss(td)
-        total = sum(losses.values())
-        if not torch.isfinite(total):
-            raise RewardError(f"reward {self.name}: loss is {float(total)} at frame {frames}")
-        opt = self.optimizer()
-        opt.zero_grad()
-        total.backward()
-        opt.step()
-        return {k: float(v.detach()) for k, v in losses.items()}
+        """``epochs`` passes of minibatch steps over ``td`` (flattened); mean losses as floats.
+
+        A non-finite loss raises :class:`RewardError` before its optimizer step.
+        """
+        flat = td.reshape(-1)
+        size = self.minibatch_size or flat.numel()
+        sums: dict[str, float] = {}
+        steps = 0
+        for _ in range(self.epochs):
+            for idx in torch.randperm(flat.numel(), device=flat.device).split(size):
+                losses = self.loss(flat[idx])
+                total = sum(losses.values())
+                if not torch.isfinite(total):
+                    raise RewardError(f"reward {self.name}: loss is {float(total)} at frame {frames}")
+                opt = self.optimizer()
+                opt.zero_grad()
+                total.backward()
+                opt.step()
+                for key, value in losses.items():
+                    sums[key] = sums.get(key, 0.0) + float(value.detach())
+                steps += 1
+        return {key: value / steps for key, value in sums.items()}
 
     def get_extra_state(self) -> dict:
         return {"optimizer": None if self._optimizer is None else self._optimizer.state_dict()}

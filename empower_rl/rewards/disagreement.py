@@ -36,9 +36,11 @@ class DisagreementReward(IntrinsicReward):
         members: int = 5,
         hidden: Sequence[int] = (256,),
         lr: float = 1e-3,
+        epochs: int = 1,
+        minibatch_size: int | None = None,
         name: str | None = None,
     ) -> None:
-        super().__init__(name=name, lr=lr)
+        super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size)
         if members < 2:
             raise ValueError(f"reward.components.disagreement.members={members}: needs at least 2")
         state_dim = require_key(observation_spec, OBJECT_STATE, self.name).shape[-1]

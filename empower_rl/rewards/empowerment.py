@@ -64,9 +64,11 @@ class EmpowermentReward(IntrinsicReward):
         negatives: int = 1,
         state_keys: Sequence[str] = ("observation",),
         lr: float = 1e-4,
+        epochs: int = 1,
+        minibatch_size: int | None = None,
         name: str | None = None,
     ) -> None:
-        super().__init__(name=name, lr=lr)
+        super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size)
         y_dim = require_key(observation_spec, OBJECT_STATE, self.name).shape[-1]
         self.state_keys = list(state_keys)
         z_dim = sum(require_key(observation_spec, k, self.name).shape[-1] for k in self.state_keys)

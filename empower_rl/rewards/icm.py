@@ -67,9 +67,11 @@ class ICMReward(IntrinsicReward):
         action_spec: TensorSpec,
         hidden: Sequence[int] = (256,),
         lr: float = 1e-3,
+        epochs: int = 1,
+        minibatch_size: int | None = None,
         name: str | None = None,
     ) -> None:
-        super().__init__(name=name, lr=lr)
+        super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size)
         state_dim = require_key(observation_spec, OBJECT_STATE, self.name).shape[-1]
         self.model = ForwardModel(state_dim, action_spec.shape[-1], hidden)
 

@@ -43,9 +43,11 @@ class RNDReward(IntrinsicReward):
         obs_clip: float = 5.0,
         update_fraction: float = 1.0,
         lr: float = 1e-4,
+        epochs: int = 1,
+        minibatch_size: int | None = None,
         name: str | None = None,
     ) -> None:
-        super().__init__(name=name, lr=lr)
+        super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size)
         dim = require_key(observation_spec, key, self.name).shape[-1]
         self.key = key
 
