@@ -172,7 +172,7 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
             tic = time.perf_counter()
     except KeyboardInterrupt:
         save()  # an interrupted run keeps every frame it trained on
-        raise
+        raise Interrupted(f"interrupted at frame {frames}; checkpoint saved, continue with resume={run_dir}") from None
     finally:
         collector.shutdown()
         logger.close()
@@ -180,6 +180,10 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
             evaluate.close()
     save()
     return metrics
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during training, after the checkpoint of the frames done so far was saved."""
 
 
 PROGRESS = ("train/episode_return", "train/success_rate", "eval/success_rate")
