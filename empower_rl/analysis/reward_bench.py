@@ -68,7 +68,8 @@ def main(argv: list[str] | None = None) -> None:
             reward.update(reward.apply(batch.clone()))
             times.append(time.perf_counter() - t0)
         t_reward = statistics.median(times)
-        label = f"{name}" + (f" ({bound})" if bound else "")
+        used = "${bound}" in OmegaConf.to_yaml(rcfg.reward, resolve=False)
+        label = name + (f" ({rcfg.bound._target_.rsplit('.', 1)[-1].removesuffix('Bound').lower()})" if used else "")
         print(f"{label:<22}{t_reward:>15.3f}{frames / (t_collect + t_reward):>15.0f}"
               f"{frames / t_collect:>10.0f}{t_collect / (t_collect + t_reward):>8.2f}", flush=True)
     specs.close(raise_if_closed=False)
