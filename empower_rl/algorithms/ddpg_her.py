@@ -1,0 +1,300 @@
+"""DDPG with hindsight experience replay: the paper's HER baseline on pick-and-place.
+
+DDPG (Lillicrap et al. 2016) trained from TorchRL's ``HERReplayBuffer`` with the "future"
+strategy (Andrychowicz et al. 2017): for a fraction ``1 - 1/(1 + replay_k)`` of each sampled
+batch the desired goal is replaced by a goal the same episode achieved later, and the reward
+is recomputed for it by the task's own ``compute_reward`` (:class:`TaskGoalReward`). The
+defaults are OpenAI baselines' HER settings: replay_k 4, actor and critic MLPs 3 x 256 ReLU,
+Adam 1e-3, polyak 0.95 once every 40 optimizer steps, batch 256, gamma 0.98, action L2 1.0,
+Gaussian noise 0.2 x max_u plus 30 % uniformly random actions while collecting, inputs
+normalized by running statistics clipped to ±5.
+
+Rewards: HER relabels ``("next", "extrinsic_reward")`` (the task reward r^e) and the reward
+pipeline then re-mixes each sample with the current networks, ``reward = r^e + β r^i``
+(``reward=none``: ``reward = r^e``, the paper's HER baseline). The intrinsic bonus is thus
+never added before relabelling, and it is recomputed, not stale.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
+from torch import nn
+from torchrl.data import Composite, HERReplayBuffer, LazyTensorStorage, TensorSpec
+from torchrl.envs.utils import ExplorationType, exploration_type
+from torchrl.modules import MLP
+from torchrl.objectives import DDPGLoss, SoftUpdate
+
+from empower_rl.algorithms.replay import InputNorm, Mean, action_bounds, check_whole_episodes, in_features, storable
+from empower_rl.config import ConfigError
+
+GOAL, ACHIEVED = "desired_goal", "achieved_goal"
+
+
+class TaskGoalReward:
+    """The task's reward for a (possibly substituted) goal: ``compute_reward`` of one
+    gymnasium instance of ``task``, on the goal achieved *after* the step (what the env's
+    own ``step`` rewards).
+
+    ``__call__(td)`` reads ``("next", "achieved_goal")`` and ``desired_goal`` ``[N, G]`` and
+    returns ``[N, 1]`` float32 (the 0/1 reward of the empower-rl Fetch tasks).
+    """
+
+    def __init__(self, task: str, kwargs: Mapping[str, Any] | None = None) -> None:
+        self.task, self.kwargs = task, dict(kwargs or {})
+        self._env = None  # built on first use: building a MuJoCo task costs ~0.1 s
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+        if self._env is None:
+            import gymnasium as gym
+
+            import envs  # noqa: F401  (registers the task suite)
+
+            self._env = gym.make(self.task, **self.kwargs)
+        return np.asarray(self._env.unwrapped.compute_reward(achieved_goal, desired_goal, None))
+
+    def __call__(self, td: TensorDictBase) -> torch.Tensor:
+        achieved = td.get(("next", ACHIEVED))
+        reward = self.compute_reward(achieved.detach().cpu().numpy(), td.get(GOAL).detach().cpu().numpy())
+        return torch.as_tensor(reward, dtype=torch.float32, device=achieved.device).reshape(*achieved.shape[:-1], 1)
+
+    def __getstate__(self) -> dict:
+        return {**self.__dict__, "_env": None}  # a MuJoCo env does not pickle
+
+
+class HERExploration(TensorDictModuleBase):
+    """Baselines' HER exploration on a deterministic action: Gaussian noise of std
+    ``noise_eps * max_u``, clipped to the action bounds, and with probability ``random_eps``
+    a uniformly random action instead. Acts only when exploring (``ExplorationType.RANDOM``
+    or unset, as in a collector); the deterministic evaluation gets the actor's action.
+
+    Shapes: ``action`` ``[*B, A]`` in, ``[*B, A]`` out.
+    """
+
+    def __init__(self, low: torch.Tensor, high: torch.Tensor, *, noise_eps: float, random_eps: float) -> None:
+        super().__init__()
+        self.in_keys, self.out_keys = ["action"], ["action"]
+        self.register_buffer("low", low.clone().float())
+        self.register_buffer("high", high.clone().float())
+        self.noise_eps, self.random_eps = noise_eps, random_eps
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if exploration_type() not in (ExplorationType.RANDOM, None):
+            return tensordict
+        action = tensordict.get("action")
+        max_u = (self.high - self.low) / 2
+        noisy = (action + self.noise_eps * max_u * torch.randn_like(action)).clamp(self.low, self.high)
+        uniform = self.low + (self.high - self.low) * torch.rand_like(action)
+        pick = torch.rand(action.shape[:-1] + (1,), device=action.device) < self.random_eps
+        tensordict.set("action", torch.where(pick, uniform, noisy))
+        return tensordict
+
+
+class _ScaledTanh(nn.Module):
+    """The actor's MLP on the normalized inputs, tanh-squashed into the action box."""
+
+    def __init__(self, mlp: nn.Module, low: torch.Tensor, high: torch.Tensor) -> None:
+        super().__init__()
+        self.mlp = mlp
+        self.register_buffer("mid", ((high + low) / 2).float())
+        self.register_buffer("half_range", ((high - low) / 2).float())
+
+    def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
+        return self.mid + self.half_range * torch.tanh(self.mlp(*inputs))
+
+
+# metric name -> DDPGLoss output key
+_LOGGED = {"loss/actor": "loss_actor", "loss/critic": "loss_value", "train/td_error": "td_error",
+           "train/q_target": "target_value", "train/q_pred": "pred_value"}
+
+
+class DDPGHER(nn.Module):
+    """DDPG (Lillicrap et al. 2016) + HER (Andrychowicz et al. 2017) with baselines' defaults.
+
+    Args:
+        observation_spec, action_spec: the env's specs (shapes are read from them); the env
+            must emit ``desired_goal`` and ``achieved_goal``.
+        policy_keys: observation entries the actor and critic read (the goal among them).
+        task, task_kwargs: the gymnasium task whose ``compute_reward`` relabels rewards.
+        env_name: the env choice, for the error when the env has no goal.
+        hidden, lr, gamma, polyak, batch_size, buffer_size, replay_k, action_l2, noise_eps,
+            random_eps, clip_obs: baselines' HER settings (module docstring).
+        updates_per_frame: optimizer steps per collected frame (baselines: 40 per 2
+            episodes of 50 steps per worker, 0.4).
+        target_update_every: optimizer steps between polyak updates of the targets.
+        warmup_frames: frames stored before the first update.
+        reward_update_every: with an intrinsic reward, train its networks on every k-th sample.
+
+    Example:
+        >>> algo = DDPGHER(observation_spec=env.observation_spec, action_spec=env.action_spec,
+        ...                policy_keys=["observation", "desired_goal"],
+        ...                task="EmpowerRL/FetchPickAndPlace-v0")  # doctest: +SKIP
+        >>> algo.update(reward.apply(collected), reward=reward)  # doctest: +SKIP
+    """
+
+    #: off-policy: stores batches and recomputes the reward mix on each sample
+    replay = True
+
+    def __init__(
+        self,
+        *,
+        observation_spec: Composite,
+        action_spec: TensorSpec,
+        policy_keys: Sequence[str] = ("observation", GOAL),
+        task: str,
+        task_kwargs: Mapping[str, Any] | None = None,
+        env_name: str = "?",
+        hidden: Sequence[int] = (256, 256, 256),
+        lr: float = 1e-3,
+        gamma: float = 0.98,
+        polyak: float = 0.95,
+        batch_size: int = 256,
+        buffer_size: int = 1_000_000,
+        replay_k: int = 4,
+        action_l2: float = 1.0,
+        noise_eps: float = 0.2,
+        random_eps: float = 0.3,
+        clip_obs: float = 5.0,
+        updates_per_frame: float = 0.4,
+        target_update_every: int = 40,
+        warmup_frames: int = 0,
+        reward_update_every: int = 1,
+        device: str | torch.device = "cpu",
+    ) -> None:
+        super().__init__()
+        have = set(observation_spec.keys(True))
+        if GOAL not in have or ACHIEVED not in have:
+            raise ConfigError(
+                f"algorithm=ddpg_her needs a goal-conditioned env; env={env_name} has no "
+                f"{GOAL}/{ACHIEVED} (choose env=fetch_pick_place)"
+            )
+        keys = list(policy_keys)
+        if GOAL not in keys:
+            raise ConfigError(f"algorithm=ddpg_her: env.policy_keys={keys} must include {GOAL}")
+        dims = in_features(observation_spec, keys)
+        n_act = action_spec.shape[-1]
+        low, high = action_bounds(action_spec)
+        self.batch_size, self.action_l2 = batch_size, action_l2
+        self.updates_per_frame, self.warmup_frames = updates_per_frame, warmup_frames
+        self.target_update_every, self.reward_update_every = target_update_every, reward_update_every
+        self.device = torch.device(device)
+
+        # one normalizer serves actor and critic: both read the same (relabelled) inputs
+        self.input_norm = InputNorm(dims, clip=clip_obs)
+        normed = self.input_norm.out_keys
+        self.actor = TensorDictSequential(
+            self.input_norm,
+            TensorDictModule(
+                _ScaledTanh(MLP(in_features=sum(dims.values()), out_features=n_act, num_cells=list(hidden),
+                                activation_class=nn.ReLU), low, high),
+                in_keys=normed, out_keys=["action"],
+            ),
+        ).to(device)
+        self.critic = TensorDictSequential(
+            self.input_norm,
+            TensorDictModule(
+                _ActionScaled(MLP(in_features=sum(dims.values()) + n_act, out_features=1,
+                                  num_cells=list(hidden), activation_class=nn.ReLU), low, high),
+                in_keys=[*normed, "action"], out_keys=["state_action_value"],
+            ),
+        ).to(device)
+        #: what collector workers and evaluation run: the actor, plus noise when exploring
+        self.policy = TensorDictSequential(
+            self.actor, HERExploration(low, high, noise_eps=noise_eps, random_eps=random_eps)
+        ).to(device)
+        self.loss = DDPGLoss(self.actor, self.critic, loss_function="l2", delay_actor=True, delay_value=True)
+        self.loss.make_value_estimator(gamma=gamma)
+        self.target_updater = SoftUpdate(self.loss, eps=polyak)
+        self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=lr)
+        self.task_reward = TaskGoalReward(task, task_kwargs)
+        self.buffer = HERReplayBuffer(
+            self.task_reward,
+            her_ratio=1 - 1 / (1 + replay_k),
+            strategy="future",
+            goal_key=GOAL,
+            # the goal achieved after acting: baselines' "future" semantics (TORCHRL_NOTES)
+            achieved_goal_key=("next", ACHIEVED),
+            # relabel r^e; the mix re-adds the intrinsic bonus after relabelling
+            reward_key=("next", "extrinsic_reward"),
+            storage=LazyTensorStorage(buffer_size, device=device),
+            batch_size=batch_size,
+        )
+        self.steps = 0
+        self._credit = 0.0  # fractional optimizer steps carried to the next batch
+
+    def get_extra_state(self) -> dict:
+        # the replay buffer is not checkpointed: a resumed run refills it
+        return {"optimizer": self.optimizer.state_dict(), "steps": self.steps}
+
+    def set_extra_state(self, state: dict) -> None:
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.steps = int(state["steps"])
+
+    def sample(self, reward=None) -> TensorDictBase:
+        """A HER-relabelled batch ``[batch_size]`` with ``reward`` re-mixed by ``reward``'s
+        current networks (the task reward alone when ``reward`` is None)."""
+        sample = self.buffer.sample().to(self.device)
+        if reward is not None:
+            return reward(sample)
+        sample.set(("next", "reward"), sample.get(("next", "extrinsic_reward")).clone())
+        return sample
+
+    def update(self, batch: TensorDictBase, *, reward=None, frames: int = 0) -> dict[str, float]:
+        """Store ``batch`` ``[num_envs, T]`` (whole episodes per env), then
+        ``updates_per_frame * batch.numel()`` DDPG steps on relabelled samples."""
+        check_whole_episodes(batch)
+        if ("next", "extrinsic_reward") not in batch.keys(True):  # called without a reward pipeline
+            batch.set(("next", "extrinsic_reward"), batch.get(("next", "reward")).clone())
+        flat = storable(batch)
+        # goals: the desired ones and the achieved ones HER substitutes for them
+        self.input_norm.update(flat, extra={GOAL: [("next", ACHIEVED)]})
+        self.buffer.extend(flat)
+        if len(self.buffer) < max(self.warmup_frames, self.batch_size):
+            return {"train/buffer_size": float(len(self.buffer))}
+        self._credit += self.updates_per_frame * batch.numel()
+        n_updates, self._credit = int(self._credit), self._credit - int(self._credit)
+        algo, rewards = Mean(), Mean()
+        for i in range(n_updates):
+            sample = self.sample(reward)
+            if reward is not None and reward.components and i % self.reward_update_every == 0:
+                rewards.add(reward.update(sample, frames=frames))
+            algo.add(self.step(sample))
+        return {**algo.means(), **rewards.means(),
+                "train/buffer_size": float(len(self.buffer)), "train/updates": float(n_updates)}
+
+    def step(self, sample: TensorDictBase) -> dict[str, float]:
+        """One DDPG step on ``sample`` ``[batch_size]``: critic TD(0) loss on
+        ``("next", "reward")``, actor loss -Q(s, μ(s)) + action_l2 ‖μ(s)/max_u‖²."""
+        losses = self.loss(sample)
+        max_u = self.policy[-1].high
+        action = self.actor(sample.select(*self.actor.in_keys).clone()).get("action")
+        l2 = self.action_l2 * (action / max_u).pow(2).mean()
+        total = losses["loss_actor"] + l2 + losses["loss_value"]
+        self.optimizer.zero_grad()
+        total.backward()
+        self.optimizer.step()
+        self.steps += 1
+        if self.steps % self.target_update_every == 0:
+            self.target_updater.step()
+        out = {name: float(losses[key].detach().mean()) for name, key in _LOGGED.items() if key in losses.keys()}
+        out["loss/action_l2"] = float(l2.detach())
+        return out
+
+
+class _ActionScaled(nn.Module):
+    """The critic's MLP on (normalized inputs, action / max_u): actions enter in [-1, 1]."""
+
+    def __init__(self, mlp: nn.Module, low: torch.Tensor, high: torch.Tensor) -> None:
+        super().__init__()
+        self.mlp = mlp
+        self.register_buffer("mid", ((high + low) / 2).float())
+        self.register_buffer("half_range", ((high - low) / 2).float())
+
+    def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
+        *obs, action = inputs
+        return self.mlp(*obs, (action - self.mid) / self.half_range)
