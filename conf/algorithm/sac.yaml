@@ -1,0 +1,15 @@
+# SAC (Haarnoja et al. 2018) with intrinsic rewards recomputed on every replay sample by the
+# current reward networks (the paper's off-policy section, Figure 4).
+#   python train.py algorithm=sac reward=empowerment_icm env=fetch_sphere
+_target_: empower_rl.algorithms.sac.SAC
+hidden: [256, 256]        # actor and each of the two Q networks, ReLU
+lr: 3.0e-4                # actor, Q networks and temperature
+gamma: 0.99
+tau: 0.005                # target Q <- 0.995 target + 0.005 online, every step
+alpha_init: 1.0
+target_entropy: auto      # -dim(action)
+batch_size: 256
+buffer_size: 1000000      # transitions
+utd: 0.25                 # optimizer steps per collected frame
+warmup_frames: 10000      # frames stored before the first update
+reward_update_every: 1    # train the intrinsic-reward networks on every k-th replay sample
