@@ -1,0 +1,195 @@
+"""Off-policy learners: replay-time intrinsic rewards (SAC), HER relabelling (DDPG+HER),
+exploration only while collecting, the goal-env check, and tiny end-to-end runs."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from omegaconf import OmegaConf
+from tensordict import TensorDict
+from torchrl.envs import TransformedEnv
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from empower_rl.config import ConfigError
+from empower_rl.envs import make_env
+from empower_rl.train import build, run
+
+from .conftest import CONF, TINY
+
+PICK_PLACE = OmegaConf.to_container(OmegaConf.load(CONF / "env" / "fetch_pick_place.yaml"))
+STEPS = 50  # one Fetch episode
+
+# conftest's TINY less its PPO knobs, plus buffers small enough to train within two batches
+TINY_OFF = tuple(o for o in TINY if not o.startswith("algorithm.")) + (
+    "algorithm.batch_size=32", "algorithm.warmup_frames=100",
+)
+
+
+def algorithm(make_cfg, option: str, env, *overrides: str):
+    cfg = make_cfg(f"algorithm={option}", "env=fetch_pick_place", *overrides)
+    return build(cfg.algorithm, observation_spec=env.observation_spec, action_spec=env.action_spec,
+                 policy_keys=list(cfg.env.policy_keys))
+
+
+def reward_pipeline(make_cfg, option: str, env):
+    cfg = make_cfg(f"reward={option}")
+    return build(cfg.reward, observation_spec=env.observation_spec, action_spec=env.action_spec)
+
+
+class Replay:
+    """A policy that replays recorded actions ``[num_envs, T, A]`` one step at a time."""
+
+    def __init__(self, actions: torch.Tensor) -> None:
+        self.actions, self.t = actions, 0
+
+    def __call__(self, td):
+        td.set("action", self.actions[:, self.t])
+        self.t += 1
+        return td
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = make_env(PICK_PLACE, num_envs=2, seed=0)
+    yield e
+    e.close(raise_if_closed=False)
+
+
+def icm_via_env(make_cfg, icm_state, actions):
+    """The env path (``_step``): an ICM twin with the given weights attached to a fresh env
+    that replays ``actions`` from the same seed (MuJoCo steps deterministically)."""
+    twin = reward_pipeline(make_cfg, "icm", make_env(PICK_PLACE, num_envs=1)).components[0]
+    twin.load_state_dict(icm_state)
+    attached = TransformedEnv(make_env(PICK_PLACE, num_envs=2, seed=0), twin)
+    try:
+        rollout = attached.rollout(STEPS, Replay(actions), break_when_any_done=False)
+    finally:
+        attached.close()
+    return rollout.get(("next", "intrinsic", "icm")).reshape(-1), rollout.get(("next", "observation")).reshape(-1, 25)
+
+
+@pytest.mark.slow
+def test_replay_samples_carry_intrinsic_rewards_of_the_current_networks(make_cfg, env):
+    torch.manual_seed(0)
+    sac = algorithm(make_cfg, "sac", env, "algorithm.batch_size=64", "algorithm.warmup_frames=100000")
+    reward = reward_pipeline(make_cfg, "icm", env)
+    icm = reward.components[0]
+    env.set_seed(0)
+    rollout = env.rollout(STEPS, break_when_any_done=False)  # random actions, [2, 50]
+    sac.update(reward.apply(rollout), reward=reward)  # stored; warm-up, so no SAC step yet
+
+    def sample_and_compare():
+        sample, info = sac.buffer.sample(return_info=True)
+        idx = torch.as_tensor(info["index"])
+        via_env, next_obs = icm_via_env(make_cfg, icm.state_dict(), rollout["action"])
+        torch.testing.assert_close(sample["next", "observation"], next_obs[idx])  # same transitions
+        torch.testing.assert_close(sample["next", "intrinsic", "icm"], via_env[idx])
+        return via_env, sample
+
+    first, sample = sample_and_compare()
+    for _ in range(20):  # the reward networks learn on the replay sample
+        reward.update(sample)
+    second, _ = sample_and_compare()
+    assert not torch.allclose(first, second)  # the stored rewards would have gone stale
+    assert (second.mean() < first.mean())  # ICM's forward model improved on those transitions
+
+
+def synthetic_episodes(n_episodes: int, steps: int = 10, dx: float = 0.01) -> TensorDict:
+    """Episodes ``[n_episodes * steps]`` whose object moves ``dx`` along x per step, with a
+    fixed far-away goal (reward 0): a substituted future goal k steps ahead is k·dx away."""
+    t = torch.arange(steps, dtype=torch.float32).repeat(n_episodes)
+    episode = torch.arange(n_episodes).repeat_interleave(steps).float()
+    achieved = torch.stack([t * dx, episode, torch.zeros_like(t)], -1)
+    goal = torch.full_like(achieved, 10.0)
+    done = (t == steps - 1).unsqueeze(-1)
+    n = t.numel()
+    return TensorDict({
+        "observation": torch.randn(n, 25), "achieved_goal": achieved, "desired_goal": goal,
+        "action": torch.zeros(n, 4),
+        "next": {"observation": torch.randn(n, 25), "achieved_goal": achieved + torch.tensor([dx, 0, 0]),
+                 "desired_goal": goal, "reward": torch.zeros(n, 1), "extrinsic_reward": torch.zeros(n, 1),
+                 "done": done, "terminated": torch.zeros_like(done), "truncated": done},
+    }, [n])
+
+
+def test_her_relabels_with_future_goals_and_the_tasks_reward(make_cfg, env):
+    torch.manual_seed(0)
+    her = algorithm(make_cfg, "ddpg_her", env)
+    data = synthetic_episodes(20)
+    her.buffer.extend(data)
+    sample, info = her.buffer.sample(return_info=True)
+    idx = torch.as_tensor(info["index"])
+    n_her = int(her.buffer.her_ratio * len(idx))
+    assert her.buffer.her_ratio == pytest.approx(0.8)  # replay_k = 4
+
+    relabelled = sample[:n_her]
+    goal = relabelled["desired_goal"]
+    # future strategy on the goal achieved after acting: same episode, step t or later
+    assert torch.equal(goal[:, 1], data["achieved_goal"][idx[:n_her], 1])
+    ahead = torch.round((goal[:, 0] - data["next", "achieved_goal"][idx[:n_her], 0]) / 0.01)
+    assert (ahead >= 0).all() and (ahead <= 9).all() and (ahead == 0).any() and (ahead > 5).any()
+    assert torch.equal(relabelled["next", "desired_goal"], goal)
+    # the reward of the substituted goal is the task's own compute_reward (0/1, 0.05 m)
+    task = gym.make(PICK_PLACE["task"]).unwrapped
+    expected = task.compute_reward(relabelled["next", "achieved_goal"].numpy(), goal.numpy(), None)
+    np.testing.assert_array_equal(relabelled["next", "extrinsic_reward"].squeeze(-1).numpy(), expected)
+    assert 0 < expected.sum() < n_her  # both outcomes occur: the test can tell them apart
+    # the rest keep their goal and reward
+    assert torch.equal(sample[n_her:]["desired_goal"], data["desired_goal"][idx[n_her:]])
+    assert not sample[n_her:]["next", "extrinsic_reward"].any()
+    # the reward the critic learns from is the relabelled task reward (reward=none)
+    reward = reward_pipeline(make_cfg, "none", env)
+    torch.testing.assert_close(reward(sample.clone())["next", "reward"], sample["next", "extrinsic_reward"])
+
+
+def test_exploration_noise_only_while_collecting(make_cfg, env):
+    her = algorithm(make_cfg, "ddpg_her", env)
+    td = env.reset()
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        a, b = her.policy(td.clone())["action"], her.policy(td.clone())["action"]
+    assert torch.equal(a, b)
+    with set_exploration_type(ExplorationType.RANDOM):
+        c = her.policy(td.clone())["action"]
+    assert not torch.equal(a, c)
+    assert (c.abs() <= 1).all()
+
+
+def test_ddpg_her_on_an_env_without_a_goal_names_both_choices(make_cfg, tmp_path):
+    cfg = make_cfg(*TINY_OFF, "algorithm=ddpg_her", "env=fetch_box")
+    with pytest.raises(ConfigError, match="algorithm=ddpg_her.*env=fetch_box"):
+        run(cfg, run_dir=tmp_path)
+    assert not any(tmp_path.iterdir())  # nothing written
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("option", ["sac", "ddpg_her"])
+def test_checkpoint_round_trips_optimizer_and_normalizer(make_cfg, env, option):
+    algo = algorithm(make_cfg, option, env, "algorithm.batch_size=32", "algorithm.warmup_frames=0")
+    reward = reward_pipeline(make_cfg, "none", env)
+    env.set_seed(0)
+    algo.update(reward.apply(env.rollout(STEPS, algo.policy, break_when_any_done=False)), reward=reward)
+    twin = algorithm(make_cfg, option, env)
+    twin.load_state_dict(algo.state_dict())
+    td = env.reset()
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        torch.testing.assert_close(twin.policy(td.clone())["action"], algo.policy(td.clone())["action"])
+    assert twin.steps == algo.steps > 0
+    assert twin.optimizer.state_dict()["state"].keys() == algo.optimizer.state_dict()["state"].keys()
+
+
+SMOKE = [("sac", "none", "fetch_sphere"), ("sac", "icm", "fetch_sphere"),
+         ("sac", "empowerment_icm", "fetch_sphere"), ("ddpg_her", "none", "fetch_pick_place")]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("option,reward,env_name", SMOKE, ids=lambda x: str(x))
+def test_tiny_offpolicy_run(make_cfg, tmp_path, option, reward, env_name):
+    cfg = make_cfg(*TINY_OFF, f"algorithm={option}", f"reward={reward}", f"env={env_name}",
+                   "collector.total_frames=300", "evaluation.every_frames=300")
+    metrics = run(cfg, run_dir=tmp_path)
+    assert 0.0 <= metrics["eval/success_rate"] <= 1.0
+    assert metrics["train/updates"] > 0 and np.isfinite(metrics["loss/actor"])
+    if reward != "none":  # the reward networks trained on replay samples
+        assert any(k.startswith("loss/icm") for k in metrics)
