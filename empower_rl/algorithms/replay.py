@@ -31,8 +31,9 @@ def in_features(observation_spec: Composite, keys: Sequence[str]) -> dict[str, i
 
 def storable(batch: TensorDictBase) -> TensorDictBase:
     """A collected batch ``[num_envs, T]`` as transitions ``[num_envs * T]`` for a 1-D
-    storage, each env's steps contiguous; the collector's bookkeeping is dropped."""
-    return batch.exclude("collector").reshape(-1)
+    storage, each env's steps contiguous; the collector's bookkeeping is dropped, and any
+    autograd history (a policy run outside ``no_grad``) too, or the storage would keep it."""
+    return batch.exclude("collector").reshape(-1).detach()
 
 
 def check_whole_episodes(batch: TensorDictBase) -> None:

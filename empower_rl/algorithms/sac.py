@@ -105,6 +105,9 @@ class SAC(nn.Module):
         self.loss = SACLoss(self.policy, self.qvalue, num_qvalue_nets=2, loss_function="l2",
                             alpha_init=alpha_init, target_entropy=target_entropy, action_spec=action_spec)
         self.loss.make_value_estimator(gamma=gamma)
+        # SACLoss registers this buffer lazily, at its first loss: do it now, so a fresh SAC
+        # and a trained one have the same state_dict keys (checkpoints load into fresh ones)
+        _ = self.loss.target_entropy
         self.target_updater = SoftUpdate(self.loss, tau=tau)
         self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=lr)
         self.buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(buffer_size, device=device),
