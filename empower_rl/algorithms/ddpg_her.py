@@ -119,7 +119,8 @@ class DDPGHER(nn.Module):
     Args:
         observation_spec, action_spec: the env's specs (shapes are read from them); the env
             must emit ``desired_goal`` and ``achieved_goal``.
-        policy_keys: observation entries the actor and critic read (the goal among them).
+        policy_keys: observation entries the actor and critic read (``desired_goal`` is
+            added when missing).
         task, task_kwargs: the gymnasium task whose ``compute_reward`` relabels rewards.
         env_name: the env choice, for the error when the env has no goal.
         hidden, lr, gamma, polyak, batch_size, buffer_size, replay_k, action_l2, noise_eps,
@@ -173,9 +174,8 @@ class DDPGHER(nn.Module):
                 f"algorithm=ddpg_her needs a goal-conditioned env; env={env_name} has no "
                 f"{GOAL}/{ACHIEVED} (choose env=fetch_pick_place)"
             )
-        keys = list(policy_keys)
-        if GOAL not in keys:
-            raise ConfigError(f"algorithm=ddpg_her: env.policy_keys={keys} must include {GOAL}")
+        # goal-conditioned networks: they read the (relabelled) goal whatever policy_keys says
+        keys = list(policy_keys) + ([GOAL] if GOAL not in policy_keys else [])
         dims = in_features(observation_spec, keys)
         n_act = action_spec.shape[-1]
         low, high = action_bounds(action_spec)
