@@ -193,3 +193,25 @@ def test_tiny_offpolicy_run(make_cfg, tmp_path, option, reward, env_name):
     assert metrics["train/updates"] > 0 and np.isfinite(metrics["loss/actor"])
     if reward != "none":  # the reward networks trained on replay samples
         assert any(k.startswith("loss/icm") for k in metrics)
+
+
+@pytest.mark.slow
+def test_collector_workers_see_the_trained_normalizer(make_cfg, env):
+    """The input statistics are buffers updated in place: the collector's weight sync must
+    carry them to the worker processes, or the workers' actor would read raw inputs."""
+    from empower_rl.envs import make_collector
+
+    her = algorithm(make_cfg, "ddpg_her", env)
+    collector = make_collector(PICK_PLACE, her.policy, num_envs=2, num_workers=2, frames_per_batch=100,
+                               total_frames=200, seed=0)
+    try:
+        batches = iter(collector)
+        first = next(batches)
+        her.input_norm.update(first.reshape(-1))  # the trainer folds in a batch
+        collector.update_policy_weights_()
+        second = next(batches)
+    finally:
+        collector.shutdown()
+    expected = her.input_norm.norms["observation"](second["observation"])
+    torch.testing.assert_close(second["observation_norm"], expected)
+    assert not torch.allclose(second["observation_norm"], second["observation"].clamp(-5, 5))
