@@ -1,0 +1,73 @@
+"""Success rate against frames of one run, from its CSV scalars: a table and a PNG.
+
+    python -m empower_rl.analysis.success_curve outputs/her_long --png docs/offpolicy_her.png
+
+Reads ``<run>/csv/scalars/eval/success_rate.csv`` (the deterministic evaluation) and
+``train/success_rate.csv`` (episodes ending in collected batches, exploring), plus
+``perf/frames_per_s.csv``; prints a Markdown table of the evaluations. Needs matplotlib for
+``--png`` only.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def scalars(run_dir: Path, name: str) -> list[tuple[int, float]]:
+    """``(frame, value)`` rows of one logged scalar (``[]`` when it was never logged)."""
+    path = run_dir / "csv" / "scalars" / f"{name}.csv"
+    if not path.exists():
+        return []
+    return [(int(s), float(v)) for s, v in (row.split(",") for row in path.read_text().split())]
+
+
+def table(run_dir: Path) -> str:
+    """Markdown rows: frames, eval success, eval return, mean train success since the last eval."""
+    evals, returns = scalars(run_dir, "eval/success_rate"), dict(scalars(run_dir, "eval/episode_return"))
+    train = scalars(run_dir, "train/success_rate")
+    lines = ["| frames | eval success | eval return | train success (since last eval) |", "|---|---|---|---|"]
+    last = 0
+    for frame, success in evals:
+        window = [v for f, v in train if last < f <= frame]
+        mean = sum(window) / len(window) if window else float("nan")
+        lines.append(f"| {frame:,} | {success:.2f} | {returns.get(frame, float('nan')):.2f} | {mean:.3f} |")
+        last = frame
+    return "\n".join(lines)
+
+
+def plot(run_dir: Path, png: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for name, label, style in (("train/success_rate", "train (exploring)", {"lw": 0.6, "alpha": 0.6}),
+                               ("eval/success_rate", "eval (deterministic)", {"lw": 1.4, "marker": "o", "ms": 3})):
+        rows = scalars(run_dir, name)
+        if rows:
+            ax.plot(*zip(*rows), label=label, **style)
+    ax.set(xlabel="frames", ylabel="success rate", ylim=(-0.02, 1.02), title=title)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("--png", type=Path, default=None)
+    parser.add_argument("--title", default="success rate")
+    args = parser.parse_args(argv)
+    fps = [v for _, v in scalars(args.run_dir, "perf/frames_per_s")]
+    print(table(args.run_dir))
+    if fps:
+        print(f"\nframes/s per batch: median {sorted(fps)[len(fps) // 2]:.0f}")
+    if args.png is not None:
+        plot(args.run_dir, args.png, args.title)
+
+
+if __name__ == "__main__":
+    main()
