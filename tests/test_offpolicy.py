@@ -215,3 +215,13 @@ def test_collector_workers_see_the_trained_normalizer(make_cfg, env):
     expected = her.input_norm.norms["observation"](second["observation"])
     torch.testing.assert_close(second["observation_norm"], expected)
     assert not torch.allclose(second["observation_norm"], second["observation"].clamp(-5, 5))
+
+
+def test_her_td_targets_are_clipped_to_the_return_range(make_cfg, env):
+    her = algorithm(make_cfg, "ddpg_her", env, "algorithm.clip_return=2.0")
+    her.buffer.extend(synthetic_episodes(4))
+    sample = her.sample()
+    with torch.no_grad():  # a critic that overestimates wildly: the target stays in range
+        her.critic[-1].module.mlp[-1].bias.fill_(1e6)
+        target = her.loss.value_estimator.value_estimate(sample.clone())
+    assert target.max() <= 2.0 and target.min() >= -2.0

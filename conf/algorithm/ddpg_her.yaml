@@ -17,6 +17,7 @@ action_l2: 1.0
 noise_eps: 0.2                # Gaussian action noise, x max_u, while collecting only
 random_eps: 0.3               # probability of a uniformly random action while collecting
 clip_obs: 5.0                 # normalized inputs clipped to +-5
+clip_return: 50.0             # TD targets clipped to +-1/(1-gamma); null: unclipped
 updates_per_frame: 0.4        # baselines: 40 steps per 2 episodes x 50 steps per worker
 warmup_frames: 0              # frames stored before the first update (at least batch_size)
 reward_update_every: 1        # with an intrinsic reward: train it on every k-th sample

@@ -29,6 +29,7 @@ from torchrl.data import Composite, HERReplayBuffer, LazyTensorStorage, TensorSp
 from torchrl.envs.utils import ExplorationType, exploration_type
 from torchrl.modules import MLP
 from torchrl.objectives import DDPGLoss, SoftUpdate
+from torchrl.objectives.value import TD0Estimator
 
 from empower_rl.algorithms.replay import InputNorm, Mean, action_bounds, check_whole_episodes, in_features, storable
 from empower_rl.config import ConfigError
@@ -65,6 +66,27 @@ class TaskGoalReward:
 
     def __getstate__(self) -> dict:
         return {**self.__dict__, "_env": None}  # a MuJoCo env does not pickle
+
+
+class ClippedTD0(TD0Estimator):
+    """TD(0) whose target r + γ Q'(s', μ'(s')) is clipped to ``[-clip, clip]``: baselines'
+    ``clip_return`` (Andrychowicz et al. 2017's implementation), which keeps the critic from
+    running away when most relabelled rewards are 1."""
+
+    def __init__(self, *, clip: float, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.clip = clip
+
+    @classmethod
+    def like(cls, estimator: TD0Estimator, *, gamma: float, clip: float) -> "ClippedTD0":
+        """A clipped copy of ``estimator`` (same value network and tensordict keys)."""
+        clipped = cls(gamma=gamma, value_network=estimator.value_network, clip=clip)
+        keys = estimator.tensor_keys
+        clipped.set_keys(value=keys.value, reward=keys.reward, done=keys.done, terminated=keys.terminated)
+        return clipped
+
+    def value_estimate(self, tensordict, *args: Any, **kwargs: Any) -> torch.Tensor:
+        return super().value_estimate(tensordict, *args, **kwargs).clamp(-self.clip, self.clip)
 
 
 class HERExploration(TensorDictModuleBase):
@@ -125,6 +147,8 @@ class DDPGHER(nn.Module):
         env_name: the env choice, for the error when the env has no goal.
         hidden, lr, gamma, polyak, batch_size, buffer_size, replay_k, action_l2, noise_eps,
             random_eps, clip_obs: baselines' HER settings (module docstring).
+        clip_return: TD targets clipped to ``[-clip_return, clip_return]`` (baselines:
+            1/(1 - gamma), the largest return of a 0/1 reward); None: unclipped.
         updates_per_frame: optimizer steps per collected frame (baselines: 40 per 2
             episodes of 50 steps per worker, 0.4).
         target_update_every: optimizer steps between polyak updates of the targets.
@@ -161,6 +185,7 @@ class DDPGHER(nn.Module):
         noise_eps: float = 0.2,
         random_eps: float = 0.3,
         clip_obs: float = 5.0,
+        clip_return: float | None = 50.0,
         updates_per_frame: float = 0.4,
         target_update_every: int = 40,
         warmup_frames: int = 0,
@@ -209,6 +234,11 @@ class DDPGHER(nn.Module):
         ).to(device)
         self.loss = DDPGLoss(self.actor, self.critic, loss_function="l2", delay_actor=True, delay_value=True)
         self.loss.make_value_estimator(gamma=gamma)
+        if clip_return is not None:
+            # baselines clips the TD target to the range a return can take; without it our
+            # 260k-frame run's Q values diverged to ~1e12 (docs/offpolicy.md)
+            self.loss._value_estimator = ClippedTD0.like(self.loss.value_estimator, gamma=gamma,
+                                                         clip=clip_return)
         self.target_updater = SoftUpdate(self.loss, eps=polyak)
         self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=lr)
         self.task_reward = TaskGoalReward(task, task_kwargs)
