@@ -31,7 +31,8 @@ from torchrl.modules import MLP
 from torchrl.objectives import DDPGLoss, SoftUpdate
 from torchrl.objectives.value import TD0Estimator
 
-from empower_rl.algorithms.replay import InputNorm, Mean, action_bounds, check_whole_episodes, in_features, storable
+from empower_rl.envs import action_bounds
+from empower_rl.algorithms.replay import InputNorm, Mean, check_whole_episodes, in_features, storable
 from empower_rl.config import ConfigError
 
 GOAL, ACHIEVED = "desired_goal", "achieved_goal"

@@ -19,15 +19,7 @@ from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-
-def _in_features(observation_spec: Composite, keys: Sequence[str]) -> int:
-    missing = [k for k in keys if k not in observation_spec.keys(True)]
-    if missing:
-        raise KeyError(
-            f"env.policy_keys: {missing} not in the env's observation; it has "
-            f"{sorted(str(k) for k in observation_spec.keys())}"
-        )
-    return sum(observation_spec[k].shape[-1] for k in keys)
+from empower_rl.algorithms.replay import in_features
 
 
 # metric name -> ClipPPOLoss output key
@@ -80,7 +72,7 @@ class PPO(nn.Module):
     ) -> None:
         super().__init__()
         keys = list(policy_keys)
-        n_in = _in_features(observation_spec, keys)
+        n_in = sum(in_features(observation_spec, keys).values())
         n_act = action_spec.shape[-1]
         self.epochs, self.minibatch_size, self.max_grad_norm = epochs, minibatch_size, max_grad_norm
 

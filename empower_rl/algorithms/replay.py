@@ -125,11 +125,3 @@ class Mean:
 
     def means(self) -> dict[str, float]:
         return {key: value / self.counts[key] for key, value in self.sums.items()}
-
-
-def action_bounds(action_spec) -> tuple[torch.Tensor, torch.Tensor]:
-    """The action box ``([A], [A])``: a batched env's spec repeats it per env (``[*E, A]``)."""
-    n_act = action_spec.shape[-1]
-    low = action_spec.space.low.float().reshape(-1, n_act)[0]
-    high = action_spec.space.high.float().reshape(-1, n_act)[0]
-    return low, high

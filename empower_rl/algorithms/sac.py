@@ -28,7 +28,8 @@ from torchrl.data import Composite, LazyTensorStorage, TensorDictReplayBuffer, T
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
 from torchrl.objectives import SACLoss, SoftUpdate
 
-from empower_rl.algorithms.replay import Mean, action_bounds, in_features, storable
+from empower_rl.envs import action_bounds
+from empower_rl.algorithms.replay import Mean, in_features, storable
 
 # metric name -> SACLoss output key
 _LOGGED = {"loss/actor": "loss_actor", "loss/qvalue": "loss_qvalue", "loss/alpha": "loss_alpha",

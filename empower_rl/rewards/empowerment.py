@@ -27,6 +27,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Composite, TensorSpec
 from torchrl.modules import TanhNormal
 
+from empower_rl.envs import action_bounds
 from empower_rl.rewards.base import IntrinsicReward, require_key
 from empower_rl.rewards.icm import OBJECT_STATE
 
@@ -75,11 +76,9 @@ class EmpowermentReward(IntrinsicReward):
         self.action_dim = action_spec.shape[-1]
         self.bound = bound(x_dim=self.action_dim, y_dim=y_dim, z_dim=z_dim)
         self.negatives = negatives
-        space = action_spec.space
-        # the bounds of one env's action (a batched env's spec carries leading env dims)
-        for end, value in (("low", space.low), ("high", space.high)):
-            value = torch.as_tensor(value, dtype=torch.float32).expand(action_spec.shape)
-            self.register_buffer(end, value.reshape(-1, self.action_dim)[0].clone())
+        low, high = action_bounds(action_spec)
+        self.register_buffer("low", low.clone())
+        self.register_buffer("high", high.clone())
 
     # (x, y, z) = (a_t, s^ex_{t+1}, s_t), flattened to [N, d]
     def _xyz(self, td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
