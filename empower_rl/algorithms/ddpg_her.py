@@ -266,6 +266,19 @@ class DDPGHER(nn.Module):
         self.optimizer.load_state_dict(state["optimizer"])
         self.steps = int(state["steps"])
 
+    @torch.no_grad()
+    def sync_target_buffers(self) -> None:
+        """Copy the online networks' buffers (the input normalizer's statistics) into the
+        target networks. TorchRL's ``SoftUpdate`` moves parameters only, so without this the
+        targets kept the normalizer they were built with (count 0, std at its floor: every
+        input clipped to ±5) and TD targets ignored the next state, which is why the first
+        HER runs did not learn even FetchReach. Baselines' targets share the normalizer."""
+        for name in ("actor_network_params", "value_network_params"):
+            source, target = getattr(self.loss, name), getattr(self.loss, f"target_{name}")
+            for key, value in source.items(True, True):
+                if not value.requires_grad:
+                    target.get(key).copy_(value)
+
     def sample(self, reward=None) -> TensorDictBase:
         """A HER-relabelled batch ``[batch_size]`` with ``reward`` re-mixed by ``reward``'s
         current networks (the task reward alone when ``reward`` is None)."""
@@ -284,6 +297,7 @@ class DDPGHER(nn.Module):
         flat = storable(batch)
         # goals: the desired ones and the achieved ones HER substitutes for them
         self.input_norm.update(flat, extra={GOAL: [("next", ACHIEVED)]})
+        self.sync_target_buffers()
         self.buffer.extend(flat)
         if len(self.buffer) < max(self.warmup_frames, self.batch_size):
             return {"train/buffer_size": float(len(self.buffer))}
