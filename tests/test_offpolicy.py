@@ -225,3 +225,50 @@ def test_her_td_targets_are_clipped_to_the_return_range(make_cfg, env):
         her.critic[-1].module.mlp[-1].bias.fill_(1e6)
         target = her.loss.value_estimator.value_estimate(sample.clone())
     assert target.max() <= 2.0 and target.min() >= -2.0
+
+
+def test_her_td_targets_read_the_online_normalizer(make_cfg, env):
+    """TorchRL's SoftUpdate moves parameters only; the targets' copies of the normalizer's
+    buffers must follow the online ones, or the TD target Q'(s', μ'(s')) sees every input
+    clipped to ±5 (count 0) and ignores the next state (the bug behind docs/offpolicy.md's
+    first runs). Before any optimizer step target and online weights are equal, so the
+    target must be r + γ Q(s', μ(s')) computed with the online networks."""
+    torch.manual_seed(0)
+    her = algorithm(make_cfg, "ddpg_her", env, "algorithm.updates_per_frame=0.0")
+    env.set_seed(0)
+    with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
+        her.update(env.rollout(STEPS, her.policy, break_when_any_done=False))
+    sample = her.sample()
+    with torch.no_grad():
+        target = her.loss.loss_value(sample.clone())[1]["target_value"]  # with the target networks
+        nxt = sample.get("next").clone()
+        her.critic(her.actor(nxt))
+    expected = sample["next", "reward"].squeeze(-1) + 0.98 * nxt["state_action_value"].squeeze(-1)
+    torch.testing.assert_close(target, expected)
+
+
+@pytest.mark.slow
+def test_ddpg_her_learns_fetch_reach():
+    """End to end on the easiest goal task (gymnasium-robotics FetchReach, -1/0 reward):
+    baselines' DDPG+HER on one worker solves it within a few thousand steps. Before the
+    target-normalizer fix this stayed at 0.1-0.4 success up to 15,000 frames."""
+    from empower_rl.algorithms.ddpg_her import DDPGHER
+    from empower_rl.evaluate import Evaluator
+
+    torch.manual_seed(0)
+    reach = {"task": "FetchReach-v4", "info_keys": ["is_success"], "max_episode_steps": STEPS,
+             "success_key": "is_success"}
+    train_env = make_env(reach, num_envs=2, seed=0)
+    her = DDPGHER(observation_spec=train_env.observation_spec, action_spec=train_env.action_spec,
+                  policy_keys=["observation", "desired_goal"], task=reach["task"])
+    evaluator = Evaluator(reach, episodes=10, seed=123)
+    try:
+        for _ in range(40):  # 4,000 frames, 1,500 optimizer steps
+            with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
+                rollout = train_env.rollout(STEPS, her.policy, break_when_any_done=False)
+            her.update(rollout)
+        success = evaluator(her.actor)["eval/success_rate"]
+    finally:
+        train_env.close(raise_if_closed=False)
+        evaluator.close()
+    assert success >= 0.8
