@@ -98,10 +98,20 @@ def preflight(argv: Sequence[str], conf_dir: Path = CONF_DIR) -> None:
     from hydra.errors import HydraException
     from omegaconf import OmegaConf
 
-    overrides = [a for a in argv if not a.startswith("-")]
+    from hydra._internal.utils import get_args_parser  # Hydra's own command-line parser
+
+    try:
+        args = get_args_parser().parse_args(list(argv))
+    except SystemExit:
+        return  # a malformed Hydra flag: Hydra reports it itself
+    overrides = list(args.overrides)
     check_group_choices(overrides, conf_dir)
-    if any(a in ("-m", "--multirun") for a in argv):
+    if args.multirun:
         return  # each job validates its own values; sweeps write fresh directories
+    if args.cfg or args.info or args.help or args.hydra_help or args.shell_completion:
+        return  # prints, runs nothing
+    if args.config_name or args.config_path or args.config_dir or args.experimental_rerun:
+        return  # another primary config than conf/config.yaml: Hydra composes it
     try:
         with initialize_config_dir(str(conf_dir), version_base="1.3"):
             cfg = compose("config", overrides=overrides, return_hydra_config=True)

@@ -8,12 +8,13 @@ from pathlib import Path
 
 import pytest
 import torch
+from hydra import compose, initialize_config_dir
 
 from empower_rl import checkpoint
-from empower_rl.config import ConfigError
+from empower_rl.config import ConfigError, preflight
 from empower_rl.train import run
 
-from .conftest import ROOT, TINY
+from .conftest import CONF, ROOT, TINY
 
 
 def scalars(run_dir: Path, name: str) -> list[tuple[int, float]]:
@@ -144,3 +145,25 @@ def test_command_line_single_run_and_multirun(tmp_path):
     assert result.returncode == 0, result.stderr[-2000:]
     for job in ("0", "1"):
         assert checkpoint.load(sweep / job)["frames"] == 200
+
+
+def test_hydra_flags_reach_hydra_and_options_are_still_checked(tmp_path):
+    """``--cfg job``, ``--info``, ``--help`` print and run nothing: preflight lets them through
+    (an existing run dir is no reason to refuse them) but still names a bad option."""
+    checkpoint.save(tmp_path, {"frames": 7})
+    preflight(["--cfg", "job", f"hydra.run.dir={tmp_path}"])
+    preflight(["--info", f"hydra.run.dir={tmp_path}"])
+    with pytest.raises(ConfigError, match="experiment=figure9: no such experiment"):
+        preflight(["--cfg", "job", "experiment=figure9"])
+    result = train("--cfg", "job", "experiment=figure3e_her")
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "frames_per_batch: 3000" in result.stdout and "DDPGHER" in result.stdout
+
+
+def test_figure3e_her_sweeps_ten_seeds_with_the_papers_her_setup():
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("config", overrides=["experiment=figure3e_her"], return_hydra_config=True)
+    assert cfg.hydra.sweeper.params.seed == "range(10)"
+    assert cfg.collector.num_envs == 60 and cfg.collector.num_workers == 2  # 2 MPI x 30 envs
+    steps_per_cycle = cfg.algorithm.updates_per_frame * cfg.collector.frames_per_batch
+    assert round(steps_per_cycle) == 40 and cfg.algorithm.batch_size == 512
