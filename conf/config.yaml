@@ -14,6 +14,7 @@ seed: 0                   # env resets, network init and action sampling
 device: cpu               # where the networks train (collector envs always step on CPU)
 resume: null              # a run directory or checkpoint .pt to continue from
 checkpoint_every_frames: 100000
+checkpoint_replay: true   # replay algorithms: checkpoints also keep the replay buffer
 evaluation:               # the deterministic policy, extrinsic return and success only
   every_frames: 100000    # null: never (the end of training always evaluates when set)
   episodes: 10

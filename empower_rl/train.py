@@ -101,6 +101,11 @@ def build_pieces(cfg: DictConfig):
     return env_cfg, reward, algorithm
 
 
+def keeps_replay(cfg: DictConfig, algorithm) -> bool:
+    """Whether checkpoints carry the algorithm's replay buffer (``checkpoint_replay``)."""
+    return bool(cfg.get("checkpoint_replay", True)) and getattr(algorithm, "replay", False)
+
+
 def update(batch: TensorDictBase, reward, algorithm, *, frames: int) -> tuple[TensorDictBase, dict[str, float]]:
     """Intrinsic rewards on the collected batch, then update_rewards and update_policy.
 
@@ -129,11 +134,15 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
         reward.load_state_dict(state["reward"])
         checkpoint.set_rng_state(state["rng"])
         frames = int(state["frames"])
+        if keeps_replay(cfg, algorithm):
+            checkpoint.load_replay(cfg.resume, algorithm.buffer, frames=frames)
 
     def save() -> None:
         checkpoint.save(run_dir, {"algorithm": algorithm.state_dict(), "reward": reward.state_dict(),
                                   "frames": frames, "rng": checkpoint.rng_state(),
                                   "config": OmegaConf.to_container(cfg, resolve=True)})
+        if keeps_replay(cfg, algorithm):
+            checkpoint.save_replay(run_dir, algorithm.buffer, frames=frames)
 
     col, ev = cfg.collector, cfg.evaluation
     name, group, tags = run_identity(cfg)

@@ -272,3 +272,40 @@ def test_ddpg_her_learns_fetch_reach():
         train_env.close(raise_if_closed=False)
         evaluator.close()
     assert success >= 0.8
+
+
+def test_replay_round_trips_oldest_first_even_after_wrapping(make_cfg, env, tmp_path):
+    """checkpoint.save_replay/load_replay: a fresh buffer refilled from the saved replay holds
+    the same transitions in the same order, so HER finds the same episodes; a full buffer
+    that wrapped is saved from its write cursor on."""
+    from empower_rl import checkpoint
+
+    her = algorithm(make_cfg, "ddpg_her", env, "algorithm.buffer_size=50")
+    data = synthetic_episodes(7)  # 70 transitions into 50 slots: wrapped, cursor at 20
+    her.buffer.extend(data)
+    torch.testing.assert_close(checkpoint.buffer_contents(her.buffer)["next", "achieved_goal"],
+                               data[20:]["next", "achieved_goal"])
+    checkpoint.save_replay(tmp_path, her.buffer, frames=70)
+    checkpoint.save(tmp_path, {"frames": 70})
+    twin = algorithm(make_cfg, "ddpg_her", env, "algorithm.buffer_size=50")
+    assert checkpoint.load_replay(tmp_path, twin.buffer, frames=70) == 50
+    torch.testing.assert_close(twin.buffer.storage[:50]["next", "achieved_goal"], data[20:]["next", "achieved_goal"])
+    sample, info = twin.buffer.sample(return_info=True)  # HER still samples within episodes
+    assert sample["desired_goal"].shape == (twin.batch_size, 3)
+    third = algorithm(make_cfg, "ddpg_her", env, "algorithm.buffer_size=50")
+    with pytest.warns(UserWarning, match="from frame 70, the checkpoint from frame 80"):
+        assert checkpoint.load_replay(tmp_path, third.buffer, frames=80) == 0
+    assert len(third.buffer) == 0
+
+
+@pytest.mark.slow
+def test_resumed_offpolicy_run_keeps_its_replay_buffer(make_cfg, tmp_path):
+    first = make_cfg(*TINY_OFF, "algorithm=sac", "env=fetch_sphere", "collector.total_frames=200")
+    run(first, run_dir=tmp_path)
+    assert (tmp_path / "checkpoints" / "replay" / "frames").read_text() == "200"
+    more = make_cfg(*TINY_OFF, "algorithm=sac", "env=fetch_sphere", "collector.total_frames=300",
+                    f"resume={tmp_path}")
+    run(more, run_dir=tmp_path)
+    sizes = dict((int(s), float(v)) for s, v in (r.split(",") for r in
+                 (tmp_path / "csv" / "scalars" / "train" / "buffer_size.csv").read_text().split()))
+    assert sizes[300] == 300  # 200 restored + the 100 collected after resuming

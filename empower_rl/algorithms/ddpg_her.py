@@ -259,7 +259,7 @@ class DDPGHER(nn.Module):
         self._credit = 0.0  # fractional optimizer steps carried to the next batch
 
     def get_extra_state(self) -> dict:
-        # the replay buffer is not checkpointed: a resumed run refills it
+        # the replay buffer is saved beside the checkpoint (checkpoint.save_replay)
         return {"optimizer": self.optimizer.state_dict(), "steps": self.steps}
 
     def set_extra_state(self, state: dict) -> None:

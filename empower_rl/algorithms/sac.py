@@ -118,7 +118,7 @@ class SAC(nn.Module):
         self._credit = 0.0  # fractional optimizer steps carried to the next batch
 
     def get_extra_state(self) -> dict:
-        # the replay buffer is not checkpointed: a resumed run refills it
+        # the replay buffer is saved beside the checkpoint (checkpoint.save_replay)
         return {"optimizer": self.optimizer.state_dict(), "steps": self.steps}
 
     def set_extra_state(self, state: dict) -> None:
@@ -133,7 +133,10 @@ class SAC(nn.Module):
         if self._reward is not None:
             raise RuntimeError("SAC.update: the replay buffer already holds another reward pipeline")
         self.buffer.append_transform(reward)
-        self._reward = reward
+        # a plain reference, not a submodule: the pipeline's weights belong to the trainer's
+        # checkpoint entry "reward"; as a submodule they would also enter SAC's state_dict,
+        # which a fresh (not yet attached) SAC then refuses on resume
+        self.__dict__["_reward"] = reward
 
     def update(self, batch: TensorDictBase, *, reward=None, frames: int = 0) -> dict[str, float]:
         """Store ``batch`` ``[num_envs, T]``; then ``utd * batch.numel()`` SAC steps, each on a
