@@ -309,3 +309,30 @@ def test_resumed_offpolicy_run_keeps_its_replay_buffer(make_cfg, tmp_path):
     sizes = dict((int(s), float(v)) for s, v in (r.split(",") for r in
                  (tmp_path / "csv" / "scalars" / "train" / "buffer_size.csv").read_text().split()))
     assert sizes[300] == 300  # 200 restored + the 100 collected after resuming
+
+
+@pytest.mark.slow
+def test_sac_learns_pendulum():
+    """End to end on a classic continuous task with a dense reward: SAC swings Pendulum up
+    within a few thousand steps (a random policy scores about -1,200 to -1,700 here; this run
+    scored -1,727 at 2,000 frames and -228 at 6,000 when the test was written)."""
+    from empower_rl.algorithms.sac import SAC
+    from empower_rl.evaluate import Evaluator
+
+    torch.manual_seed(0)
+    pendulum = {"task": "Pendulum-v1", "max_episode_steps": 200}
+    train_env = make_env(pendulum, num_envs=2, seed=0)
+    sac = SAC(observation_spec=train_env.observation_spec, action_spec=train_env.action_spec,
+              policy_keys=["observation"], warmup_frames=1000, utd=1.0)
+    evaluator = Evaluator(pendulum, episodes=10, seed=123)
+    try:
+        for _ in range(15):  # 6,000 frames, 5,000 SAC steps
+            with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
+                rollout = train_env.rollout(200, sac.policy, break_when_any_done=False)
+            rollout.set(("next", "extrinsic_reward"), rollout.get(("next", "reward")).clone())
+            sac.update(rollout)
+        score = evaluator(sac.policy)["eval/episode_return"]
+    finally:
+        train_env.close(raise_if_closed=False)
+        evaluator.close()
+    assert score > -800
