@@ -336,3 +336,16 @@ def test_sac_learns_pendulum():
         train_env.close(raise_if_closed=False)
         evaluator.close()
     assert score > -800
+
+
+def test_success_curve_table_thins_rows_and_averages_train_success_since_the_last_row(tmp_path):
+    from empower_rl.analysis.success_curve import table
+
+    scalars = tmp_path / "csv" / "scalars"
+    for name, rows in {"eval/success_rate": "10,0.1\n20,0.2\n30,0.3\n40,0.4\n50,0.5\n",
+                       "eval/episode_return": "10,1\n20,2\n30,3\n40,4\n50,5\n",
+                       "train/success_rate": "5,0.0\n15,0.2\n25,0.4\n35,0.6\n45,0.8\n"}.items():
+        (scalars / name).parent.mkdir(parents=True, exist_ok=True)
+        (scalars / f"{name}.csv").write_text(rows)
+    rows = table(tmp_path, every=2).splitlines()[2:]
+    assert rows == ["| 20 | 0.20 | 2.00 | 0.100 |", "| 40 | 0.40 | 4.00 | 0.500 |", "| 50 | 0.50 | 5.00 | 0.800 |"]

@@ -22,13 +22,16 @@ def scalars(run_dir: Path, name: str) -> list[tuple[int, float]]:
     return [(int(s), float(v)) for s, v in (row.split(",") for row in path.read_text().split())]
 
 
-def table(run_dir: Path) -> str:
-    """Markdown rows: frames, eval success, eval return, mean train success since the last eval."""
+def table(run_dir: Path, every: int = 1) -> str:
+    """Markdown rows: frames, eval success, eval return, mean train success since the last
+    row; one row per ``every`` evaluations (and the last one)."""
     evals, returns = scalars(run_dir, "eval/success_rate"), dict(scalars(run_dir, "eval/episode_return"))
     train = scalars(run_dir, "train/success_rate")
     lines = ["| frames | eval success | eval return | train success (since last eval) |", "|---|---|---|---|"]
     last = 0
-    for frame, success in evals:
+    for i, (frame, success) in enumerate(evals):
+        if (i + 1) % every and i != len(evals) - 1:
+            continue
         window = [v for f, v in train if last < f <= frame]
         mean = sum(window) / len(window) if window else float("nan")
         lines.append(f"| {frame:,} | {success:.2f} | {returns.get(frame, float('nan')):.2f} | {mean:.3f} |")
@@ -60,11 +63,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("run_dir", type=Path)
     parser.add_argument("--png", type=Path, default=None)
     parser.add_argument("--title", default="success rate")
+    parser.add_argument("--every", type=int, default=1, help="one table row per this many evaluations")
     args = parser.parse_args(argv)
     fps = [v for _, v in scalars(args.run_dir, "perf/frames_per_s")]
-    print(table(args.run_dir))
+    print(table(args.run_dir, every=args.every))
     if fps:
-        print(f"\nframes/s per batch: median {sorted(fps)[len(fps) // 2]:.0f}")
+        busy = sum(v for _, v in scalars(args.run_dir, "perf/collect_s") + scalars(args.run_dir, "perf/update_s"))
+        frames = scalars(args.run_dir, "perf/frames_per_s")[-1][0]
+        print(f"\nframes/s per batch: median {sorted(fps)[len(fps) // 2]:.0f}; "
+              f"{frames:,} frames in {busy / 3600:.2f} h of collecting and training ({frames / busy:.0f} frames/s)")
     if args.png is not None:
         plot(args.run_dir, args.png, args.title)
 
