@@ -78,6 +78,43 @@ def validate(cfg: DictConfig) -> None:
             raise ConfigError(f"{key}={value}: must be a positive integer" + (" or null" if "every" in key else ""))
     if cfg.resume is not None:
         checkpoint.resolve(cfg.resume)
+    check_settings(cfg, "algorithm")
+
+
+def check_settings(cfg: DictConfig, group: str) -> None:
+    """Every key of ``cfg[group]`` must be a keyword its ``_target_`` accepts. The command
+    line cannot add one (Hydra's struct mode refuses it), but an experiment file can: e.g.
+    ``experiment=smoke`` sets PPO's ``epochs``, which ``algorithm=sac`` does not have."""
+    import inspect
+
+    from hydra.utils import get_object
+
+    node = cfg.get(group)
+    if node is None or "_target_" not in node:
+        return
+    params = inspect.signature(get_object(node._target_)).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return
+    accepted = [k for k, p in params.items() if p.kind is not inspect.Parameter.VAR_POSITIONAL]
+    unknown = [k for k in node if not str(k).startswith("_") and k not in accepted]
+    if unknown:
+        experiment = _choice(cfg, "experiment")
+        raise ConfigError(
+            f"{group}.{unknown[0]}: not a setting of {group}={_choice(cfg, group)}, which accepts "
+            + ", ".join(k for k in node if not str(k).startswith("_") and k in accepted)
+            + (f" (experiment={experiment} is selected)" if experiment else "")
+        )
+
+
+def _choice(cfg: DictConfig, group: str) -> str | None:
+    """Hydra's choice for ``group``: from ``cfg``'s hydra node when composed with it
+    (preflight), else from the running Hydra app; None when unset or outside Hydra."""
+    from hydra.core.hydra_config import HydraConfig
+
+    choice = OmegaConf.select(cfg, f"hydra.runtime.choices.{group}", default=None)
+    if choice is None and HydraConfig.initialized():
+        choice = HydraConfig.get().runtime.choices.get(group)
+    return choice
 
 
 def check_run_dir(run_dir: str | Path, resume: str | None) -> None:

@@ -167,3 +167,14 @@ def test_figure3e_her_sweeps_ten_seeds_with_the_papers_her_setup():
     assert cfg.collector.num_envs == 60 and cfg.collector.num_workers == 2  # 2 MPI x 30 envs
     steps_per_cycle = cfg.algorithm.updates_per_frame * cfg.collector.frames_per_batch
     assert round(steps_per_cycle) == 40 and cfg.algorithm.batch_size == 512
+
+
+def test_an_experiment_setting_the_algorithm_lacks_gets_one_line(tmp_path):
+    """experiment=smoke sets PPO's epochs; with algorithm=sac that is named, not a traceback."""
+    with pytest.raises(ConfigError) as err:
+        preflight(["experiment=smoke", "algorithm=sac", f"hydra.run.dir={tmp_path / 'run'}"])
+    message = str(err.value)
+    assert message.startswith("algorithm.epochs: not a setting of algorithm=sac, which accepts hidden, lr")
+    assert "(experiment=smoke is selected)" in message and "\n" not in message
+    preflight(["experiment=smoke_offpolicy", "algorithm=sac", f"hydra.run.dir={tmp_path / 'ok'}"])
+    assert not (tmp_path / "run").exists()
