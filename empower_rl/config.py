@@ -106,15 +106,20 @@ def check_settings(cfg: DictConfig, group: str) -> None:
         )
 
 
+def hydra_choices() -> dict[str, str]:
+    """Hydra's runtime choices per config group ({} outside a Hydra app, e.g. in tests)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return {}
+    return {k: str(v) for k, v in HydraConfig.get().runtime.choices.items() if v is not None}
+
+
 def _choice(cfg: DictConfig, group: str) -> str | None:
     """Hydra's choice for ``group``: from ``cfg``'s hydra node when composed with it
     (preflight), else from the running Hydra app; None when unset or outside Hydra."""
-    from hydra.core.hydra_config import HydraConfig
-
     choice = OmegaConf.select(cfg, f"hydra.runtime.choices.{group}", default=None)
-    if choice is None and HydraConfig.initialized():
-        choice = HydraConfig.get().runtime.choices.get(group)
-    return choice
+    return choice if choice is not None else hydra_choices().get(group)
 
 
 def check_run_dir(run_dir: str | Path, resume: str | None) -> None:

@@ -22,7 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 
 from empower_rl import checkpoint
-from empower_rl.config import ConfigError, check_run_dir, validate
+from empower_rl.config import ConfigError, check_run_dir, hydra_choices, validate
 from empower_rl.envs import make_collector, probe_specs
 from empower_rl.evaluate import Evaluator
 from empower_rl.logging import RunLogger
@@ -59,15 +59,6 @@ def episode_metrics(batch: TensorDictBase, success_key: str | None) -> dict[str,
         if success_key:
             metrics["train/success_rate"] = float(nxt.get(success_key)[done].float().mean())
     return metrics
-
-
-def hydra_choices() -> dict[str, str]:
-    """Hydra's runtime choices per config group ({} outside a Hydra app, e.g. in tests)."""
-    from hydra.core.hydra_config import HydraConfig
-
-    if not HydraConfig.initialized():
-        return {}
-    return {k: str(v) for k, v in HydraConfig.get().runtime.choices.items() if v is not None}
 
 
 def bound_used(cfg: DictConfig) -> bool:
