@@ -23,6 +23,7 @@ from tensordict import TensorDictBase
 
 from empower_rl import checkpoint
 from empower_rl.config import ConfigError, check_run_dir, hydra_choices, validate
+from empower_rl.diagnostics import manipulation_metrics
 from empower_rl.envs import make_collector, probe_specs
 from empower_rl.evaluate import Evaluator
 from empower_rl.logging import RunLogger
@@ -49,10 +50,8 @@ def episode_metrics(batch: TensorDictBase, success_key: str | None) -> dict[str,
     if "intrinsic" in nxt.keys():
         for key, value in nxt.get("intrinsic").items():
             metrics[f"reward/intrinsic/{key}"] = float(value.float().mean())
-    if "object_state" in batch.keys():
-        # how much interaction data the empowerment network gets: steps where the object moved
-        step = nxt.get("object_state")[..., :3] - batch.get("object_state")[..., :3]
-        metrics["train/object_moved_fraction"] = float((step.norm(dim=-1) > 1e-3).float().mean())
+    # how much interaction data the empowerment network gets (contact, grasp, moved, lifted)
+    metrics.update(manipulation_metrics(batch))
     if done.any():
         metrics["train/episode_return"] = float(nxt.get("episode_reward")[done].mean())
         metrics["train/episodes"] = float(done.sum())

@@ -18,8 +18,9 @@ table, 4-D action (gripper displacement x, y, z and finger command, each in [-1,
   (:func:`envs.common.object_state`);
 - ``info`` carries ``object_height`` (h, m), ``grip_distance`` (m), ``near`` (the reward's
   distance condition), ``contact`` (a finger touches the object), ``grasp`` (both do),
-  ``extrinsic_reward`` and ``is_success`` (1.0 while the reward is positive), as numpy
-  scalars;
+  ``extrinsic_reward``, ``is_success`` (1.0 while the reward is positive) and ``tilt``
+  (rad, the angle between the object's own z axis and the world's: a standing cylinder that
+  was knocked over reads about pi/2), as numpy scalars;
 - resets let the object settle on the table (``settle_substeps`` physics steps with the
   robot held still) so that ``object_state`` after reset is already at rest.
 """
@@ -206,6 +207,7 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
         grip_distance = float(np.linalg.norm(grip - obj))
         reward = self.lift_reward(height, grip_distance)
         touching = self._touching()
+        tilt = float(np.arccos(np.clip(self.data.site("object0").xmat[8], -1.0, 1.0)))
         # numpy scalars, not Python ones: TorchRL's info reader reads ``.dtype``;
         # is_success is float32 as gymnasium-robotics has it.
         return {
@@ -216,6 +218,7 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
             "grasp": np.bool_(touching == 2),
             "extrinsic_reward": np.float32(reward),
             "is_success": np.float32(reward > 0.0),
+            "tilt": np.float32(tilt),
         }
 
     def _touching(self) -> int:

@@ -10,3 +10,7 @@ minibatch_size: 1000
 entropy_coeff: 1.0e-3
 critic_coeff: 0.5
 max_grad_norm: 1.0
+# Not fixed by the paper (docs/results/ says what each choice measured):
+scale: state              # TanhNormal scale: state (a second policy head) or param (one log-std per action dim)
+scale_init: 1.0           # the untrained policy's scale (scale=param)
+obs_norm: false           # running standardization of the policy and critic inputs

@@ -9,6 +9,6 @@ num_envs: 60              # the paper's parallel Fetch envs
 max_episode_steps: 50
 kwargs: {}                # constructor keywords of the task (reward_scale, height_threshold, ...)
 policy_keys: [observation]   # what the policy and critic read
-info_keys: [is_success, object_height, grasp, contact]
+info_keys: [is_success, object_height, grasp, contact, tilt]   # tilt: knocked over or not
 success_key: is_success
 goal_conditioned: false

@@ -8,18 +8,21 @@ Policy and value networks are MLPs with (128, 64, 32) hidden units; gamma 0.99, 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from typing import Literal
 
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import NormalParamExtractor, TensorDictModule, TensorDictSequential
+from tensordict.nn.distributions import AddStateIndependentNormalScale
 from torch import nn
 from torchrl.data import Composite, TensorSpec
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-from empower_rl.algorithms.replay import in_features
+from empower_rl.algorithms.replay import InputNorm, in_features
 
 
 # metric name -> ClipPPOLoss output key
@@ -43,6 +46,14 @@ class PPO(nn.Module):
         lr, gamma, lmbda, clip_epsilon: the paper's PPO settings.
         epochs, minibatch_size: passes over each batch and SGD minibatch size.
         entropy_coeff, critic_coeff, max_grad_norm: usual PPO knobs.
+        scale: how the policy's TanhNormal scale is made (the paper does not say):
+            ``"state"``, a second head of the policy network (mapped by a biased softplus),
+            or ``"param"``, one learned log-std per action dimension shared by every state,
+            as stable-baselines3 and CleanRL do.
+        scale_init: the scale of the untrained policy (``"param"``).
+        obs_norm: standardize the policy's and critic's inputs with running moments
+            (clipped at ±5), folded in from each batch after its update, so the log-probs
+            that a batch was collected with stay valid during its epochs.
 
     Example:
         >>> from empower_rl.envs import make_env  # doctest: +SKIP
@@ -68,6 +79,9 @@ class PPO(nn.Module):
         entropy_coeff: float = 1e-3,
         critic_coeff: float = 0.5,
         max_grad_norm: float = 1.0,
+        scale: Literal["state", "param"] = "state",
+        scale_init: float = 1.0,
+        obs_norm: bool = False,
         device: str | torch.device = "cpu",
     ) -> None:
         super().__init__()
@@ -76,14 +90,24 @@ class PPO(nn.Module):
         n_act = action_spec.shape[-1]
         self.epochs, self.minibatch_size, self.max_grad_norm = epochs, minibatch_size, max_grad_norm
 
+        if scale not in ("state", "param"):
+            raise ValueError(f"algorithm.scale={scale!r}: choose one of state, param")
+        self.input_norm = InputNorm(in_features(observation_spec, keys)) if obs_norm else None
+        net_keys = self.input_norm.out_keys if obs_norm else keys
         # torchrl's MLP concatenates its inputs, so several policy keys need no glue
+        if scale == "state":
+            head = TensorDictModule(NormalParamExtractor(), in_keys=["policy_params"], out_keys=["loc", "scale"])
+        else:
+            head = TensorDictModule(
+                AddStateIndependentNormalScale(n_act, init_value=math.log(scale_init)),
+                in_keys=["policy_params"], out_keys=["loc", "scale"],
+            )
+        n_out = 2 * n_act if scale == "state" else n_act
         actor_net = TensorDictSequential(
-            TensorDictModule(
-                MLP(in_features=n_in, out_features=2 * n_act, num_cells=list(hidden)),
-                in_keys=keys,
-                out_keys=["policy_params"],
-            ),
-            TensorDictModule(NormalParamExtractor(), in_keys=["policy_params"], out_keys=["loc", "scale"]),
+            *([self.input_norm] if obs_norm else []),
+            TensorDictModule(MLP(in_features=n_in, out_features=n_out, num_cells=list(hidden)),
+                             in_keys=net_keys, out_keys=["policy_params"]),
+            head,
         )
         self.policy = ProbabilisticActor(
             actor_net,
@@ -93,9 +117,9 @@ class PPO(nn.Module):
             distribution_kwargs={"low": action_spec.space.low, "high": action_spec.space.high},
             return_log_prob=True,
         ).to(device)
-        self.critic = ValueOperator(
-            MLP(in_features=n_in, out_features=1, num_cells=list(hidden)), in_keys=keys
-        ).to(device)
+        critic = ValueOperator(MLP(in_features=n_in, out_features=1, num_cells=list(hidden)), in_keys=net_keys)
+        # the critic reads the same normalizer (one set of statistics, synced with the policy)
+        self.critic = (TensorDictSequential(self.input_norm, critic) if obs_norm else critic).to(device)
         self.advantage = GAE(gamma=gamma, lmbda=lmbda, value_network=self.critic, average_gae=False)
         self.loss = ClipPPOLoss(
             self.policy,
@@ -138,4 +162,10 @@ class PPO(nn.Module):
                         sums[name] = sums.get(name, 0.0) + float(losses[key].detach())
                 sums["train/grad_norm"] = sums.get("train/grad_norm", 0.0) + float(grad_norm)
                 steps += 1
-        return {name: value / steps for name, value in sums.items()}
+        if self.input_norm is not None:
+            self.input_norm.update(flat)  # for the next batch's collection and update
+        out = {name: value / steps for name, value in sums.items()}
+        out["train/action_scale"] = float(batch.get("scale").mean()) if "scale" in batch.keys() else float("nan")
+        # actions pinned at the bounds: a TanhNormal entropy estimate far below zero means this
+        out["train/action_saturated"] = float((batch.get("action").abs() > 0.99).float().mean())
+        return out
