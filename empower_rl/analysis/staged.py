@@ -1,0 +1,126 @@
+"""Run a figure's sweep in stages, every job to the same frame count before any goes further.
+
+A Hydra multirun (``python train.py -m experiment=fig3a_box``) runs its jobs one after the
+other, each to the end: stopped after a few hours on a small machine it leaves some methods
+finished and others not started, and nothing can be compared. This runs the same jobs (the
+product of the experiment's ``hydra.sweeper.params``, with ``--seeds`` replacing its seed
+list when given) stage by stage: every job to the first frame count, then every job to the
+next, each continuing from its own checkpoint (``resume=<its run dir>``, in place). Run it
+again with the same arguments after an interruption and it picks up where it stopped: a job
+whose checkpoint already holds the stage's frames is skipped (one line each).
+
+    python -m empower_rl.analysis.staged fig3a_box --root ~/runs/fig3a_box \\
+        --stages 500000,1000000,2000000 --seeds 0,1,2 -- logger=csv
+
+Each job's run directory is ``<root>/<values>-s<seed>`` (``reward=icm seed=0``: ``icm-s0``),
+a plain ``train.py`` run directory that ``analysis.plot`` reads. Jobs run under ``nice``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+from empower_rl.config import CONF_DIR
+
+ROOT = CONF_DIR.parent
+
+
+def sweep_jobs(experiment: str, seeds: list[int] | None = None) -> list[list[str]]:
+    """The overrides of each job of ``experiment``'s sweep, seeds outermost (so each stage
+    finishes the first seeds of every method before the later ones)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    path = CONF_DIR / "experiment" / f"{experiment}.yaml"
+    if not path.exists():
+        choices = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
+        raise SystemExit(f"error: experiment={experiment}: no such experiment; choose one of {', '.join(choices)}")
+    params = OmegaConf.select(OmegaConf.load(path), "hydra.sweeper.params") or {}
+    parser = OverridesParser.create()
+    axes: dict[str, list[str]] = {}
+    for key, value in params.items():
+        override = parser.parse_override(f"{key}={value}")
+        axes[key] = list(override.sweep_string_iterator()) if override.is_sweep_override() else [str(value)]
+    if seeds is not None:
+        axes["seed"] = [str(s) for s in seeds]
+    axes.setdefault("seed", ["0"])
+    others = [k for k in axes if k != "seed"]
+    jobs = []
+    for seed in axes["seed"]:
+        for combo in itertools.product(*(axes[k] for k in others)):
+            jobs.append([f"{k}={v}" for k, v in zip(others, combo)] + [f"seed={seed}"])
+    return jobs
+
+
+def job_name(job: list[str]) -> str:
+    """``["reward=icm", "seed=0"]`` -> ``icm-s0``: the values, no ``=`` or ``,`` (Hydra's
+    override grammar reads both inside ``hydra.run.dir``)."""
+    values = [o.split("=", 1)[1] for o in job if not o.startswith("seed=")]
+    seed = next(o.split("=", 1)[1] for o in job if o.startswith("seed="))
+    return "-".join([*values, f"s{seed}"]).replace("/", "_")
+
+
+def frames_done(run_dir: Path) -> int:
+    """The frame count of ``run_dir``'s checkpoint, 0 without one."""
+    from empower_rl import checkpoint
+
+    last = checkpoint.existing(run_dir)
+    if last is None:
+        return 0
+    return int(checkpoint.load(last)["frames"])
+
+
+def run_stage(experiment: str, job: list[str], run_dir: Path, frames: int, extra: list[str]) -> int:
+    done = frames_done(run_dir)
+    if done >= frames:
+        print(f"skip {run_dir.name}: {done} frames (stage {frames})", flush=True)
+        return 0
+    cmd = ["nice", "-n", "10", sys.executable, str(ROOT / "train.py"), f"experiment={experiment}", *job,
+           f"collector.total_frames={frames}", f"hydra.run.dir={run_dir}", *extra]
+    if done > 0:
+        cmd.append(f"resume={run_dir}")
+    print(f"run  {run_dir.name}: {done} -> {frames} frames", flush=True)
+    with open(run_dir.parent / f"{run_dir.name}.log", "a") as log:
+        return subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("experiment", help="a conf/experiment file with hydra.sweeper.params")
+    parser.add_argument("--root", required=True, type=Path, help="where the jobs' run directories go")
+    parser.add_argument("--stages", required=True, help="comma-separated frame counts, increasing")
+    parser.add_argument("--seeds", default=None, help="comma-separated seeds (default: the experiment's)")
+    argv = list(sys.argv[1:] if argv is None else argv)
+    cut = argv.index("--") if "--" in argv else len(argv)
+    args = parser.parse_args(argv[:cut])
+    args.overrides = argv[cut + 1 :]  # extra train.py overrides for every job
+    try:
+        stages = [int(s) for s in args.stages.split(",")]
+    except ValueError:
+        raise SystemExit(f"error: --stages={args.stages}: expected comma-separated frame counts") from None
+    if not stages or stages != sorted(stages) or stages[0] <= 0:
+        raise SystemExit(f"error: --stages={args.stages}: expected positive, increasing frame counts")
+    seeds = [int(s) for s in args.seeds.split(",")] if args.seeds else None
+    jobs = sweep_jobs(args.experiment, seeds)
+    root = args.root.expanduser()
+    root.mkdir(parents=True, exist_ok=True)
+    os.environ.setdefault("WANDB_MODE", "offline")
+    failed = []
+    for frames in stages:
+        for job in jobs:
+            run_dir = root / job_name(job)
+            if run_stage(args.experiment, job, run_dir, frames, args.overrides) != 0:
+                failed.append(f"{run_dir.name}@{frames}")
+                print(f"FAIL {run_dir.name}: see {run_dir}.log", flush=True)
+    print(f"{len(jobs)} jobs x {len(stages)} stages; {len(failed)} failed {failed}", flush=True)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

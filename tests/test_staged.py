@@ -1,0 +1,38 @@
+"""The staged sweep driver: jobs from an experiment's sweep, stage by stage, resumable."""
+
+from __future__ import annotations
+
+import pytest
+
+from empower_rl import checkpoint
+from empower_rl.analysis import staged
+
+
+def test_sweep_jobs_expand_the_experiments_params_and_seeds_replace_its_seed_list():
+    jobs = staged.sweep_jobs("figure3e_her")
+    assert [j[-1] for j in jobs] == [f"seed={s}" for s in range(10)]
+    assert staged.sweep_jobs("figure3e_her", seeds=[3, 4]) == [["seed=3"], ["seed=4"]]
+    assert staged.job_name(["reward=empowerment_icm", "algorithm=ppo", "seed=2"]) == "empowerment_icm-ppo-s2"
+
+
+def test_unknown_experiment_is_one_line():
+    with pytest.raises(SystemExit, match="experiment=fig9: no such experiment; choose one of"):
+        staged.sweep_jobs("fig9")
+
+
+def test_bad_stages_are_one_line(tmp_path):
+    with pytest.raises(SystemExit, match="--stages=800,400: expected positive, increasing"):
+        staged.main(["smoke", "--root", str(tmp_path), "--stages", "800,400"])
+
+
+@pytest.mark.slow
+def test_stages_resume_each_job_in_place_and_a_rerun_skips_finished_ones(tmp_path, capsys):
+    args = ["smoke", "--root", str(tmp_path), "--stages", "400,800", "--seeds", "0",
+            "--", "logger=csv", "progress=false", "collector.frames_per_batch=400"]
+    assert staged.main(args) == 0
+    assert checkpoint.load(tmp_path / "s0")["frames"] == 800
+    rows = (tmp_path / "s0" / "csv" / "scalars" / "loss" / "policy.csv").read_text().split()
+    assert [int(r.split(",")[0]) for r in rows] == [400, 800]  # the second stage continued
+    capsys.readouterr()
+    assert staged.main(args) == 0
+    assert "skip s0: 800 frames (stage 800)" in capsys.readouterr().out
