@@ -7,9 +7,12 @@ import numpy as np
 from gymnasium_robotics.utils import rotations
 
 OBJECT_STATE_DIM = 12
+#: ``object_state`` width for each rotation representation (``object_rotation=``).
+OBJECT_STATE_DIMS = {"euler": 12, "matrix": 15}
 
 
-def object_state(model: mujoco.MjModel, data: mujoco.MjData, site: str, dt: float) -> np.ndarray:
+def object_state(model: mujoco.MjModel, data: mujoco.MjData, site: str, dt: float,
+                 rotation: str = "euler") -> np.ndarray:
     """The paper's extrinsic state s^ex of one object, in the world frame.
 
     Layout (12,): position (3, m), XYZ Euler rotation (3, rad), linear velocity (3) and
@@ -17,12 +20,24 @@ def object_state(model: mujoco.MjModel, data: mujoco.MjData, site: str, dt: floa
     does for Fetch (units m/step and rad/step, which keeps all twelve entries on one scale).
     Unlike the Fetch observation, the velocity is the object's own, never relative to the
     gripper, so robot motion alone never changes it.
+
+    ``rotation="matrix"`` (15,) replaces the Euler angles by the first two columns of the
+    rotation matrix (6 numbers, continuous in the rotation; Zhou et al. 2019). Euler angles
+    are what the Fetch observation carries, but they are singular at ±90° pitch: a cube
+    tipped onto a side face rests exactly there, and its resting Euler x and z then jump by up
+    to 0.17 rad from step to step (measured), which a forward model reads as motion.
     """
     site_id = model.site(site).id
     vel = np.zeros(6)  # [angular, linear], world frame (flg_local=0)
     mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site_id, vel, 0)
     pos = data.site_xpos[site_id]
-    rot = rotations.mat2euler(data.site_xmat[site_id].reshape(3, 3))
+    mat = data.site_xmat[site_id].reshape(3, 3)
+    if rotation == "euler":
+        rot = rotations.mat2euler(mat)
+    elif rotation == "matrix":
+        rot = mat[:, :2].T.reshape(-1)
+    else:
+        raise ValueError(f"object_rotation={rotation!r}: choose one of {', '.join(OBJECT_STATE_DIMS)}")
     return np.concatenate([pos, rot, vel[3:] * dt, vel[:3] * dt])
 
 

@@ -37,7 +37,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.fetch_env import MujocoFetchEnv
 
-from envs.common import OBJECT_STATE_DIM, check_action, object_state, settle_fetch_object
+from envs.common import OBJECT_STATE_DIMS, check_action, object_state, settle_fetch_object
 from envs.fetch_obs import FastFetchObservations
 
 #: The Fetch scene that gymnasium-robotics installs; its object is edited at load time.
@@ -77,6 +77,7 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
         object_mass: float = 2.0,
         obj_range: float = 0.15,
         settle_substeps: int = 20,
+        object_rotation: str = "euler",
         **kwargs: Any,
     ):
         """Build the task.
@@ -90,6 +91,9 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
             obj_range: half-width (m) of the square the object's reset position is drawn
                 from, around the gripper's start, as FetchPickAndPlace does.
             settle_substeps: physics steps run at reset so the object rests on the table.
+            object_rotation: how ``object_state`` carries the object's rotation: ``"euler"``
+                (the Fetch observation's XYZ angles, 12-D) or ``"matrix"`` (two columns of
+                the rotation matrix, 15-D, no singularity; see :func:`envs.common.object_state`).
             **kwargs: ``render_mode``, ``width``, ``height`` of gymnasium-robotics.
         """
         self.reward_scale = reward_scale
@@ -97,6 +101,9 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
         self.grasp_distance = grasp_distance
         self.object_mass = object_mass
         self.settle_substeps = settle_substeps
+        if object_rotation not in OBJECT_STATE_DIMS:
+            raise ValueError(f"object_rotation={object_rotation!r}: choose one of {', '.join(OBJECT_STATE_DIMS)}")
+        self.object_rotation = object_rotation
         self._finger_geoms: set[int] | None = None
         initial_qpos = {
             "robot0:slide0": 0.405,
@@ -124,7 +131,7 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
         self.observation_space = spaces.Dict(
             {
                 "observation": spaces.Box(-np.inf, np.inf, obs["observation"].shape, np.float64),
-                "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIM,), np.float64),
+                "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIMS[object_rotation],), np.float64),
             }
         )
 
@@ -191,7 +198,7 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
     def _observe(self) -> dict[str, np.ndarray]:
         return {
             "observation": self._get_obs()["observation"],
-            "object_state": object_state(self.model, self.data, "object0", self.dt),
+            "object_state": object_state(self.model, self.data, "object0", self.dt, self.object_rotation),
         }
 
     def lift_reward(self, height: float, grip_distance: float) -> float:

@@ -1,0 +1,171 @@
+"""Does a trained intrinsic reward tell interaction from no interaction? Measured on a run.
+
+The paper's method rests on two assumptions about its rewards: ICM's error is large when the
+robot moves the object (so the adaptive weight switches once the robot interacts), and the
+empowerment estimate is higher where the robot's actions control the object (pushing,
+grasping, lifting) than where they do not. This loads a run's checkpoint, collects episodes
+with its behaviour policy and with the task's scripted grasp-and-lift controller, computes
+every intrinsic reward of the run with the trained networks, and prints per group of steps
+(``still``: the object did not move; ``moved``: it moved more than 1 mm; ``contact``: a finger
+touches it; ``scripted lift``: the controller's steps with both fingers on the object) the
+mean raw and normalized value, and the AUC of ``moved`` vs ``still`` (the probability that a
+random moved step outscores a random still step: 0.5 means no separation).
+
+    python -m empower_rl.analysis.separation ~/runs/diag/d1_default --episodes 60
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+from tensordict import TensorDict
+
+from empower_rl import checkpoint
+from empower_rl.diagnostics import MOVED
+
+
+def auc(pos: torch.Tensor, neg: torch.Tensor) -> float:
+    """P(a random ``pos`` value > a random ``neg`` one), ties counted half (Mann-Whitney U)."""
+    if pos.numel() == 0 or neg.numel() == 0:
+        return float("nan")
+    both = torch.cat([pos, neg]).double()
+    ranks = torch.empty_like(both)
+    order = both.argsort()
+    ranks[order] = torch.arange(1, both.numel() + 1, dtype=torch.float64)
+    # average ranks over ties
+    values, inverse, counts = torch.unique(both, return_inverse=True, return_counts=True)
+    sums = torch.zeros_like(values).index_add_(0, inverse, ranks)
+    ranks = (sums / counts)[inverse]
+    u = ranks[: pos.numel()].sum() - pos.numel() * (pos.numel() + 1) / 2
+    return float(u / (pos.numel() * neg.numel()))
+
+
+def load_run(run_dir: Path):
+    """The run's config, reward pipeline and algorithm, with the checkpoint's weights."""
+    from empower_rl.train import build_pieces
+
+    state = checkpoint.load(run_dir)
+    cfg = OmegaConf.create(state["config"])
+    env_cfg, reward, algorithm = build_pieces(cfg)
+    algorithm.load_state_dict(state["algorithm"])
+    reward.load_state_dict(state["reward"])
+    return cfg, env_cfg, reward, algorithm, int(state["frames"])
+
+
+def policy_rollout(env_cfg, policy, *, episodes: int, seed: int) -> TensorDict:
+    """``episodes`` episodes of the behaviour (stochastic) policy, ``[episodes, T]``."""
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from empower_rl.envs import make_env
+
+    env = make_env(env_cfg, num_envs=episodes, seed=seed)
+    try:
+        with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
+            return env.rollout(int(env_cfg["max_episode_steps"]), policy, break_when_any_done=False)
+    finally:
+        env.close(raise_if_closed=False)
+
+
+def scripted_rollout(env_cfg, *, episodes: int, seed: int) -> TensorDict:
+    """``episodes`` episodes of the task's scripted grasp-and-lift controller as transitions
+    ``[episodes, T]`` with the keys the rewards read (no ``action_log_prob``: a bound that
+    needs log π treats the actions as uniform)."""
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+    from envs.scripted import scripted_policy
+
+    steps = int(env_cfg["max_episode_steps"])
+    rows = []
+    for episode in range(episodes):
+        env = gym.make(env_cfg["task"], **dict(env_cfg.get("kwargs") or {})).unwrapped
+        obs, _ = env.reset(seed=seed + episode)
+        controller = scripted_policy(env)
+        for _ in range(steps):
+            action = np.asarray(controller(obs), dtype=np.float32)
+            nxt, _, _, _, info = env.step(action)
+            rows.append({"observation": obs["observation"], "object_state": obs["object_state"],
+                         "action": action, "next_observation": nxt["observation"],
+                         "next_object_state": nxt["object_state"],
+                         "contact": bool(info.get("contact", False)), "grasp": bool(info.get("grasp", False)),
+                         "object_height": float(info.get("object_height", 0.0))})
+            obs = nxt
+        env.close()
+
+    def stack(key, dtype=torch.float32):
+        return torch.as_tensor(np.stack([np.asarray(r[key]) for r in rows])).to(dtype).reshape(episodes, steps, -1)
+
+    return TensorDict({
+        "observation": stack("observation"), "object_state": stack("object_state"), "action": stack("action"),
+        "next": {"observation": stack("next_observation"), "object_state": stack("next_object_state"),
+                 "reward": torch.zeros(episodes, steps, 1),
+                 "contact": stack("contact", torch.bool).squeeze(-1), "grasp": stack("grasp", torch.bool).squeeze(-1),
+                 "object_height": stack("object_height").squeeze(-1)},
+    }, [episodes, steps])
+
+
+def groups(batch: TensorDict) -> dict[str, torch.Tensor]:
+    """Boolean masks ``[*B]`` of the step groups."""
+    step = batch.get(("next", "object_state"))[..., :3] - batch.get("object_state")[..., :3]
+    moved = step.norm(dim=-1) > MOVED
+    out = {"still": ~moved, "moved": moved}
+    if "contact" in batch.get("next").keys():
+        out["contact"] = batch.get(("next", "contact")).bool()
+    return out
+
+
+def report(reward, policy_batch: TensorDict, scripted_batch: TensorDict | None) -> str:
+    """The markdown table of the module docstring."""
+    with torch.no_grad():
+        policy_batch = reward(policy_batch)
+        masks = groups(policy_batch)
+        names = [n for n in policy_batch.get(("next", "intrinsic")).keys()]
+        columns = [("still", policy_batch, masks["still"]), ("moved", policy_batch, masks["moved"])]
+        if "contact" in masks:
+            columns.append(("contact", policy_batch, masks["contact"]))
+        if scripted_batch is not None:
+            scripted_batch = reward(scripted_batch)
+            grasp = scripted_batch.get(("next", "grasp")).bool()
+            columns.append(("scripted lift", scripted_batch, grasp))
+    counts = " | ".join(f"{name} (n={int(mask.sum())})" for name, _, mask in columns)
+    lines = [f"| reward | {counts} | AUC moved vs still |", "|---" * (len(columns) + 2) + "|"]
+    for name in names:
+        cells = []
+        for _, batch, mask in columns:
+            value = batch.get(("next", "intrinsic", name)).float()
+            cells.append(f"{float(value[mask].mean()):.4g}" if mask.any() else "-")
+        value = policy_batch.get(("next", "intrinsic", name)).float()
+        separation = auc(value[masks["moved"]], value[masks["still"]])
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {separation:.3f} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("--episodes", type=int, default=60, help="behaviour-policy episodes")
+    parser.add_argument("--scripted", type=int, default=10, help="scripted grasp-and-lift episodes (0: none)")
+    parser.add_argument("--seed", type=int, default=12345)
+    args = parser.parse_args(argv)
+    if checkpoint.existing(args.run_dir) is None:
+        print(f"error: {args.run_dir}: no checkpoint (checkpoints/last.pt) to load", file=sys.stderr)
+        return 2
+    torch.manual_seed(args.seed)
+    cfg, env_cfg, reward, algorithm, frames = load_run(args.run_dir)
+    policy_batch = policy_rollout(env_cfg, algorithm.policy, episodes=args.episodes, seed=args.seed)
+    scripted_batch = None
+    if args.scripted and not env_cfg.get("goal_conditioned"):
+        scripted_batch = scripted_rollout(env_cfg, episodes=args.scripted, seed=args.seed)
+    print(f"{args.run_dir} at {frames} frames ({env_cfg['name']}): "
+          f"{args.episodes} policy episodes, {args.scripted} scripted")
+    print(report(reward, policy_batch, scripted_batch))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,34 @@
+"""analysis.separation: AUC by hand, and the report on a tiny trained run."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from empower_rl.analysis import separation
+from empower_rl.train import run
+
+from .conftest import TINY
+
+
+def test_auc_counts_pairs_and_ties():
+    assert separation.auc(torch.tensor([3.0, 4.0]), torch.tensor([1.0, 2.0])) == 1.0
+    assert separation.auc(torch.tensor([1.0]), torch.tensor([2.0])) == 0.0
+    # pos {1, 3} vs neg {1, 2}: pairs (1>1 tie: 0.5), (1>2: 0), (3>1: 1), (3>2: 1) -> 2.5 / 4
+    assert separation.auc(torch.tensor([1.0, 3.0]), torch.tensor([1.0, 2.0])) == pytest.approx(0.625)
+    assert separation.auc(torch.tensor([]), torch.tensor([1.0])) != separation.auc(torch.tensor([]), torch.tensor([1.0]))
+
+
+@pytest.mark.slow
+def test_report_on_a_tiny_empowerment_icm_run(make_cfg, tmp_path, capsys):
+    run(make_cfg(*TINY), run_dir=tmp_path)  # the default reward: empowerment_icm
+    assert separation.main([str(tmp_path), "--episodes", "2", "--scripted", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "at 200 frames (fetch_box)" in out
+    for name in ("icm", "empowerment", "w_icm", "scripted lift (n="):
+        assert f"| {name}" in out or name in out
+
+
+def test_run_without_a_checkpoint_is_one_line(tmp_path, capsys):
+    assert separation.main([str(tmp_path)]) == 2
+    assert "no checkpoint" in capsys.readouterr().err
