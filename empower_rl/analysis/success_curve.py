@@ -13,13 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-
-def scalars(run_dir: Path, name: str) -> list[tuple[int, float]]:
-    """``(frame, value)`` rows of one logged scalar (``[]`` when it was never logged)."""
-    path = run_dir / "csv" / "scalars" / f"{name}.csv"
-    if not path.exists():
-        return []
-    return [(int(s), float(v)) for s, v in (row.split(",") for row in path.read_text().split())]
+from empower_rl.analysis.runs import scalars
 
 
 def table(run_dir: Path, every: int = 1) -> str:

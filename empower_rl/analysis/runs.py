@@ -1,0 +1,87 @@
+"""Reading run directories: the one place that knows their layout (README, Usage).
+
+A run directory holds ``csv/scalars/<metric>.csv`` (one ``step,value`` row per log, written
+by :class:`empower_rl.logging.RunLogger`) and, when Hydra made it, ``.hydra/config.yaml``
+(the composed config) and ``.hydra/hydra.yaml`` (Hydra's runtime choices and overrides).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+
+def scalars(run_dir: Path, name: str) -> list[tuple[int, float]]:
+    """``(frame, value)`` rows of one logged scalar (``[]`` when it was never logged).
+
+    A row that does not parse is skipped: a run still training may be writing its last one.
+    """
+    path = Path(run_dir) / "csv" / "scalars" / f"{name}.csv"
+    if not path.exists():
+        return []
+    rows = []
+    for row in path.read_text().split():
+        try:
+            step, value = row.split(",")
+            rows.append((int(step), float(value)))
+        except ValueError:
+            continue
+    return rows
+
+
+def metric_names(run_dir: Path) -> list[str]:
+    """Every scalar the run logged, as ``train/episode_return``, ``reward/extrinsic``, ..."""
+    root = Path(run_dir) / "csv" / "scalars"
+    return sorted(p.relative_to(root).with_suffix("").as_posix() for p in root.rglob("*.csv"))
+
+
+def find_runs(path: Path) -> list[Path]:
+    """Run directories at or below ``path`` (a run, a sweep, or a folder of sweeps), in
+    natural order (sweep job ``2`` before ``10``)."""
+    path = Path(path)
+    found = {p.parent.parent for p in path.rglob("scalars") if p.is_dir() and p.parent.name == "csv"}
+    if (path / "csv" / "scalars").is_dir():
+        found.add(path)
+    return sorted(found, key=lambda p: [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", str(p))])
+
+
+@dataclass
+class Run:
+    """One run directory with what Hydra recorded about it (empty when it has no ``.hydra``)."""
+
+    path: Path
+    config: DictConfig = field(default_factory=lambda: OmegaConf.create())
+    choices: dict[str, str] = field(default_factory=dict)  # config group -> option, hydra/* left out
+    overrides: list[str] = field(default_factory=list)  # the job's command-line overrides
+
+    @classmethod
+    def load(cls, path: Path) -> Run:
+        hydra_dir = Path(path) / ".hydra"
+        run = cls(Path(path))
+        if (hydra_dir / "config.yaml").exists():
+            run.config = OmegaConf.load(hydra_dir / "config.yaml")
+        if (hydra_dir / "hydra.yaml").exists():
+            hydra = OmegaConf.load(hydra_dir / "hydra.yaml").hydra
+            run.choices = {k: str(v) for k, v in hydra.runtime.choices.items()
+                           if v is not None and not k.startswith("hydra/")}
+            run.overrides = [str(o) for o in hydra.overrides.task]
+        return run
+
+    def select(self, key: str) -> Any:
+        """A Hydra choice (``reward``), else a config value (``collector.num_envs``), else a
+        command-line override's value (``seed``); None when the run has none of them."""
+        if key in self.choices:
+            return self.choices[key]
+        value = OmegaConf.select(self.config, key, default=None, throw_on_resolution_failure=False)
+        if value is not None:
+            return value
+        return dict(o.lstrip("+~").split("=", 1) for o in self.overrides if "=" in o).get(key)
+
+    @property
+    def figure(self) -> str | None:
+        """The figure a run belongs to: its W&B group (``logger.group``), else its experiment."""
+        return self.select("logger.group") or self.choices.get("experiment")

@@ -1,0 +1,183 @@
+"""analysis.plot on synthetic run directories with known per-seed curves: the numbers drawn
+and tabled are the ones computed by hand, and bad input gets one line."""
+
+from __future__ import annotations
+
+import itertools
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from empower_rl.analysis import plot
+from empower_rl.analysis.runs import Run, find_runs
+
+from .conftest import ROOT
+
+FRAMES = (100, 200, 300, 400)
+
+
+def make_run(path: Path, metrics: dict[str, list[float] | list[tuple[int, float]]], *, reward: str = "icm",
+             seed: int = 0, group: str | None = "fig3a_box", env: str = "fetch_box", algorithm: str = "ppo",
+             method: str | None = None, logger: str = "csv") -> Path:
+    """A run directory as train.py leaves it: CSV scalars and a minimal .hydra/ (choices in
+    Hydra's order: the defaults list read backwards)."""
+    for name, rows in metrics.items():
+        rows = rows if isinstance(rows[0], tuple) else list(zip(FRAMES, rows))
+        csv = path / "csv" / "scalars" / f"{name}.csv"
+        csv.parent.mkdir(parents=True, exist_ok=True)
+        csv.write_text("".join(f"{step},{value}\n" for step, value in rows))
+    (path / ".hydra").mkdir(parents=True)
+    OmegaConf.save({"seed": seed, "env": {"name": env}, "logger": {"group": group}}, path / ".hydra" / "config.yaml")
+    choices = {"experiment": group, "method": method, "logger": logger, "env": env, "reward": reward,
+               "algorithm": algorithm, "hydra/launcher": "basic"}
+    OmegaConf.save({"hydra": {"runtime": {"choices": choices},
+                              "overrides": {"task": [f"reward={reward}", f"seed={seed}"]}}},
+                   path / ".hydra" / "hydra.yaml")
+    return path
+
+
+def cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "empower_rl.analysis.plot", *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_mean_ci_and_min_max_of_two_seeds_by_hand():
+    frames = np.array(FRAMES, dtype=float)
+    c = plot.curve([(frames, np.array([0.0, 1, 2, 3])), (frames, np.array([2.0, 3, 6, 5]))])
+    np.testing.assert_array_equal(c.frames, FRAMES)
+    np.testing.assert_allclose(c.mean, [1, 2, 4, 4])
+    np.testing.assert_array_equal(c.min, [0, 1, 2, 3])
+    np.testing.assert_array_equal(c.max, [2, 3, 6, 5])
+    # two seeds: a resample's mean is a (p 1/4), (a+b)/2 (1/2) or b (1/4), so the 2.5 % and
+    # 97.5 % percentiles are exactly the lower and the higher seed
+    np.testing.assert_array_equal(c.lo, c.min)
+    np.testing.assert_array_equal(c.hi, c.max)
+
+
+def test_bootstrap_ci_matches_the_exact_bootstrap_distribution():
+    values = np.array([0.0, 1.0, 2.0, 10.0])
+    exact = [np.mean(draw) for draw in itertools.product(values, repeat=len(values))]  # all 4^4 resamples
+    lo, hi = plot.bootstrap_ci(values, resamples=20000)
+    np.testing.assert_allclose([lo, hi], np.percentile(exact, [2.5, 97.5]), atol=0.15)
+    assert np.isnan(plot.bootstrap_ci(values[:1])[0])  # one seed has no interval
+
+
+def test_seeds_logged_at_other_frames_are_interpolated_up_to_the_shortest():
+    a = (np.array([100.0, 200, 300, 400]), np.array([0.0, 10, 20, 30]))
+    b = (np.array([150.0, 250, 350]), np.zeros(3))
+    c = plot.curve([a, b])
+    np.testing.assert_array_equal(c.frames, [150, 200, 250, 300, 350])
+    np.testing.assert_allclose(c.seeds[0], [5, 10, 15, 20, 25])
+    np.testing.assert_allclose(c.mean, [2.5, 5, 7.5, 10, 12.5])
+
+
+def test_smoothing_is_a_trailing_mean():
+    np.testing.assert_allclose(plot.smooth(np.array([0.0, 2, 4, 10]), 2), [0, 1, 3, 7])
+    np.testing.assert_allclose(plot.smooth(np.array([0.0, 2, 4, 10]), 1), [0, 2, 4, 10])
+
+
+@pytest.fixture
+def sweep(tmp_path: Path) -> Path:
+    """fig3a-like: reward none (2 seeds, never lifts) and icm (2 seeds, lift at 300 and 200;
+    seed 1 stops at 300), with one diagnostic; numbered job dirs as Hydra writes them."""
+    root = tmp_path / "fig3a_box"
+    make_run(root / "0", {"reward/extrinsic": [0.0] * 4, "train/contact_fraction": [0.1, 0.1, 0.2, 0.2]},
+             reward="none", seed=0)
+    make_run(root / "1", {"reward/extrinsic": [0.0] * 4, "train/contact_fraction": [0.1, 0.1, 0.4, 0.4]},
+             reward="none", seed=1)
+    make_run(root / "2", {"reward/extrinsic": [0.0, 0, 1, 2], "train/contact_fraction": [0.3, 0.3, 0.5, 0.6]},
+             reward="icm", seed=0)
+    make_run(root / "10", {"reward/extrinsic": [(100, 0.0), (200, 4.0), (300, 2.0)],
+                           "train/contact_fraction": [(100, 0.3), (200, 0.3), (300, 0.8)]}, reward="icm", seed=1)
+    return root
+
+
+def test_runs_are_found_in_job_order_and_grouped_by_the_choice_that_differs(sweep):
+    runs = [Run.load(p) for p in find_runs(sweep.parent)]
+    assert [r.path.name for r in runs] == ["0", "1", "2", "10"]
+    assert plot.method_keys(runs, None) == ["reward"]
+    assert {k: len(v) for k, v in plot.group(runs, ["reward"]).items()} == {"none": 2, "icm": 2}
+
+
+def test_one_choice_names_the_methods_when_several_split_them_alike(tmp_path):
+    """Figure 3(e): method, algorithm and reward all differ together; a logger change never splits."""
+    runs = [Run.load(make_run(tmp_path / str(i), {"eval/success_rate": [0.0] * 4}, reward=reward, seed=i,
+                              method=method, algorithm=algo, logger=logger))
+            for i, (method, algo, reward, logger) in enumerate([("her", "ddpg_her", "none", "csv"),
+                                                                ("her", "ddpg_her", "none", "wandb"),
+                                                                ("empowerment_icm", "ppo", "empowerment_icm", "csv")])]
+    assert plot.method_keys(runs, None) == ["method"]
+    assert plot.method_keys(runs, ["algorithm"]) == ["algorithm"]
+
+
+def test_table_has_the_hand_computed_numbers(sweep, tmp_path):
+    out, md = tmp_path / "fig.png", tmp_path / "fig.md"
+    plot.main([str(sweep), "--metric", "reward/extrinsic", "--out", str(out), "--table", str(md), "--minmax"])
+    assert out.stat().st_size > 0
+    rows = {line.split(" | ")[0].strip("| "): line for line in md.read_text().splitlines() if line.startswith("| ")}
+    header = rows["method"]
+    assert "reward/extrinsic final" in header and "first lift (frames)" in header
+    assert "train/contact_fraction (last 10 %)" in header and "grasp_fraction" not in header  # absent: omitted
+    # none: zeros; contact over the last 10 % of 400 frames (frame 400 only): 0.2 and 0.4
+    assert rows["none"] == "| none | 2 | 400 | 0 [0, 0] | 0 [0, 0] | never (0/2 seeds) | 0.3 [0.2, 0.4] |"
+    # icm: curves stop at 300 (seed 1's end); final 1 and 2, best 1 and 4; first lift at 300 and 200;
+    # contact over frames >= 270 (frame 300 only): 0.5 and 0.8
+    assert rows["icm"] == ("| icm | 2 | 300 (longest 400) | 1.5 [1, 2] | 2.5 [1, 4] | 250 (2/2 seeds) "
+                           "| 0.65 [0.5, 0.8] |")
+
+
+def test_curves_of_a_method_use_only_its_runs_that_logged_the_metric(sweep):
+    make_run(sweep / "11", {"reward/extrinsic": [0.0, 0, 0, 9], "eval/success_rate": [0.0, 0.5, 0.5, 1.0]},
+             reward="icm", seed=2)
+    methods = plot.group([Run.load(p) for p in find_runs(sweep)], ["reward"])
+    curves = plot.curves_of(methods, ["eval/success_rate"])
+    assert ("none", "eval/success_rate") not in curves
+    assert len(curves["icm", "eval/success_rate"].seeds) == 1
+    assert "| – | – |" in plot.table(methods, curves, ["eval/success_rate"]).splitlines()[2]  # none: no curve
+
+
+def test_a_plot_summary_line_names_methods_and_files(sweep, tmp_path):
+    result = cli(str(sweep), "--metric", "reward/extrinsic", "--out", str(tmp_path / "f.png"),
+                 "--table", str(tmp_path / "f.md"))
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == (f"fig3a_box: 4 runs in 2 methods by reward (none 2, icm 2); "
+                                     f"wrote {tmp_path / 'f.png'}, {tmp_path / 'f.md'}")
+
+
+def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
+    (tmp_path / "empty" / "0").mkdir(parents=True)
+    make_run(tmp_path / "a" / "0", {"reward/extrinsic": [0.0] * 4})
+    make_run(tmp_path / "b" / "0", {"reward/extrinsic": [0.0] * 4}, group="fig3b_cylinder", env="fetch_cylinder")
+    make_run(tmp_path / "c" / "0", {"reward/extrinsic": [0.0] * 4}, env="fetch_sphere")
+    a, m = str(tmp_path / "a"), ["--metric", "reward/extrinsic"]
+    return {
+        "no such dir": ([str(tmp_path / "nope"), *m], f"error: {tmp_path / 'nope'}: no such directory"),
+        "no runs": ([str(tmp_path / "empty"), *m], f"error: {tmp_path / 'empty'}: no runs in it"),
+        "two groups": ([a, str(tmp_path / "b"), *m],
+                       "error: runs of different figures mixed: W&B group fig3a_box"),
+        "two envs": ([a, str(tmp_path / "c"), *m], "error: runs of different figures mixed: env fetch_box"),
+        "unlogged metric": ([a, "--metric", "eval/succes_rate"],
+                            "error: --metric eval/succes_rate: no run logged it; logged: reward/extrinsic"),
+        "unknown group-by": ([a, *m, "--group-by", "rewrd"], "error: --group-by rewrd: no run has it"),
+    }
+
+
+@pytest.mark.parametrize("case", ["no such dir", "no runs", "two groups", "two envs", "unlogged metric",
+                                  "unknown group-by"])
+def test_bad_input_gets_one_line(tmp_path, case):
+    args, message = bad_inputs(tmp_path)[case]
+    result = cli(*args)
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2 and len(lines) == 1 and lines[0].startswith(message), result.stderr
+    assert result.stdout == ""
+
+
+def test_allow_mixed_plots_two_figures_as_two_methods(tmp_path):
+    args, _ = bad_inputs(tmp_path)["two envs"]
+    result = cli(*args, "--allow-mixed")
+    assert result.returncode == 0, result.stderr
+    assert "2 methods by env (fetch_box 1, fetch_sphere 1)" in result.stdout
