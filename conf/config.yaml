@@ -7,6 +7,7 @@ defaults:
   - env: fetch_box        # (env files override bound, so bound comes first)
   - logger: wandb         # CSV is always written; wandb runs offline
   - collector: default
+  - method: null          # an algorithm + reward pair that a figure compares as one curve (fig3e)
   - _self_
   - experiment: null      # a named run or sweep: experiment=smoke, experiment=<figure>
 

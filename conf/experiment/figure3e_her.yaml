@@ -1,32 +1,12 @@
 # @package _global_
-# Figure 3(e), the HER half: DDPG+HER on pick-and-place as the paper ran it, "with 2 MPI
-# processes with 30 parallel environments each ... other parameters set to default"
-# (OpenAI baselines). Per baselines cycle each MPI worker collects one 50-step episode in
-# each of its 30 envs, then takes 40 optimizer steps of 256 samples with gradients averaged
-# over the 2 workers: here one batch of 60 x 50 = 3,000 frames, then 40 steps of 512.
-# That is 40 / 3,000 optimizer steps per frame, against 0.4 in algorithm=ddpg_her's default
-# (baselines with one worker, 2 envs): far cheaper per frame, and slower to learn per frame.
-# The paper gives no run length; 5M frames is our choice. 10 seeds, as in the figure:
+# Figure 3(e)'s HER half alone: experiment=fig3e_pick_place with method=her (DDPG+HER as the
+# paper ran it, conf/method/her.yaml), 10 seeds, in the same W&B group.
 #   python train.py experiment=figure3e_her            # one run, seed 0
 #   python train.py -m experiment=figure3e_her         # the 10 seeds
 defaults:
-  - override /algorithm: ddpg_her
-  - override /reward: none
-  - override /env: fetch_pick_place
-collector:
-  num_envs: 60              # 2 MPI processes x 30 envs
-  num_workers: 2
-  frames_per_batch: 3000    # one episode per env: one baselines cycle
-  total_frames: 5000000
-algorithm:
-  batch_size: 512           # 2 workers x 256, gradients averaged
-  updates_per_frame: 0.013333333333333334   # 40 steps per 3,000-frame cycle
-evaluation:
-  every_frames: 30000       # 10 cycles
-  episodes: 20
-logger:
-  group: figure3e
+  - fig3e_pick_place
+  - override /method: her
 hydra:
   sweeper:
     params:
-      seed: range(10)
+      method: her
