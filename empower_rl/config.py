@@ -134,6 +134,28 @@ def check_run_dir(run_dir: str | Path, resume: str | None) -> None:
         )
 
 
+def sweep_jobs(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> list[DictConfig]:
+    """The config of each job that ``python train.py -m <overrides>`` launches, in launch
+    order, composed as Hydra's basic sweeper composes them: an experiment's
+    ``hydra.sweeper.params`` crossed with the command line's sweeps (a command-line key
+    replaces the param of the same key). [] under another sweeper (e.g. Optuna)."""
+    from hydra import initialize_config_dir
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.types import RunMode
+
+    with initialize_config_dir(str(conf_dir), version_base="1.3"):
+        loader = GlobalHydra.instance().config_loader()
+        master = loader.load_configuration("config", list(overrides), run_mode=RunMode.MULTIRUN)
+        if master.hydra.sweeper._target_ != f"{BasicSweeper.__module__}.{BasicSweeper.__name__}":
+            return []
+        params = [f"{k}={v}" for k, v in (master.hydra.sweeper.params or {}).items()]
+        parsed = OverridesParser.create(config_loader=loader).parse_overrides(
+            params + list(master.hydra.overrides.task))
+        return [loader.load_sweep_config(master, list(job)) for job in BasicSweeper.split_arguments(parsed, None)[0]]
+
+
 def preflight(argv: Sequence[str], conf_dir: Path = CONF_DIR) -> None:
     """Validate the command line before Hydra creates or touches any output directory."""
     from hydra import compose, initialize_config_dir
@@ -149,7 +171,14 @@ def preflight(argv: Sequence[str], conf_dir: Path = CONF_DIR) -> None:
     overrides = list(args.overrides)
     check_group_choices(overrides, conf_dir)
     if args.multirun:
-        return  # each job validates its own values; sweeps write fresh directories
+        # Hydra writes the sweep directory before any job starts: check every job first
+        try:
+            jobs = sweep_jobs(overrides, conf_dir)
+        except HydraException as err:
+            raise ConfigError(str(err).strip().splitlines()[0]) from err
+        for job in jobs:
+            validate(job)
+        return
     if args.cfg or args.info or args.help or args.hydra_help or args.shell_completion:
         return  # prints, runs nothing
     if args.config_name or args.config_path or args.config_dir or args.experimental_rerun:
