@@ -22,7 +22,7 @@ FRAMES = (100, 200, 300, 400)
 
 def make_run(path: Path, metrics: dict[str, list[float] | list[tuple[int, float]]], *, reward: str = "icm",
              seed: int = 0, group: str | None = "fig3a_box", env: str = "fetch_box", algorithm: str = "ppo",
-             method: str | None = None, logger: str = "csv") -> Path:
+             method: str | None = None, logger: str = "csv", experiment: str | None = None) -> Path:
     """A run directory as train.py leaves it: CSV scalars and a minimal .hydra/ (choices in
     Hydra's order: the defaults list read backwards)."""
     for name, rows in metrics.items():
@@ -32,7 +32,7 @@ def make_run(path: Path, metrics: dict[str, list[float] | list[tuple[int, float]
         csv.write_text("".join(f"{step},{value}\n" for step, value in rows))
     (path / ".hydra").mkdir(parents=True)
     OmegaConf.save({"seed": seed, "env": {"name": env}, "logger": {"group": group}}, path / ".hydra" / "config.yaml")
-    choices = {"experiment": group, "method": method, "logger": logger, "env": env, "reward": reward,
+    choices = {"experiment": experiment or group, "method": method, "logger": logger, "env": env, "reward": reward,
                "algorithm": algorithm, "hydra/launcher": "basic"}
     OmegaConf.save({"hydra": {"runtime": {"choices": choices},
                               "overrides": {"task": [f"reward={reward}", f"seed={seed}"]}}},
@@ -99,17 +99,21 @@ def sweep(tmp_path: Path) -> Path:
 def test_runs_are_found_in_job_order_and_grouped_by_the_choice_that_differs(sweep):
     runs = [Run.load(p) for p in find_runs(sweep.parent)]
     assert [r.path.name for r in runs] == ["0", "1", "2", "10"]
+    assert find_runs(sweep / "2") == [sweep / "2"]  # a run directory is its own one run
     assert plot.method_keys(runs, None) == ["reward"]
     assert {k: len(v) for k, v in plot.group(runs, ["reward"]).items()} == {"none": 2, "icm": 2}
 
 
 def test_one_choice_names_the_methods_when_several_split_them_alike(tmp_path):
-    """Figure 3(e): method, algorithm and reward all differ together; a logger change never splits."""
+    """Figure 3(e) with its HER half run as experiment=figure3e_her: experiment, method,
+    algorithm and reward all differ together; method names them. A logger change never splits."""
     runs = [Run.load(make_run(tmp_path / str(i), {"eval/success_rate": [0.0] * 4}, reward=reward, seed=i,
-                              method=method, algorithm=algo, logger=logger))
-            for i, (method, algo, reward, logger) in enumerate([("her", "ddpg_her", "none", "csv"),
-                                                                ("her", "ddpg_her", "none", "wandb"),
-                                                                ("empowerment_icm", "ppo", "empowerment_icm", "csv")])]
+                              method=method, algorithm=algo, logger=logger, experiment=experiment,
+                              group="fig3e_pick_place"))
+            for i, (experiment, method, algo, reward, logger) in enumerate([
+                ("figure3e_her", "her", "ddpg_her", "none", "csv"),
+                ("figure3e_her", "her", "ddpg_her", "none", "wandb"),
+                ("fig3e_pick_place", "empowerment_icm", "ppo", "empowerment_icm", "csv")])]
     assert plot.method_keys(runs, None) == ["method"]
     assert plot.method_keys(runs, ["algorithm"]) == ["algorithm"]
 
@@ -153,6 +157,8 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
     make_run(tmp_path / "a" / "0", {"reward/extrinsic": [0.0] * 4})
     make_run(tmp_path / "b" / "0", {"reward/extrinsic": [0.0] * 4}, group="fig3b_cylinder", env="fetch_cylinder")
     make_run(tmp_path / "c" / "0", {"reward/extrinsic": [0.0] * 4}, env="fetch_sphere")
+    make_run(tmp_path / "d" / "0", {"reward/extrinsic": [(100, 0.0), (200, 0.0)]})
+    make_run(tmp_path / "d" / "1", {"reward/extrinsic": [(300, 0.0), (400, 0.0)]}, seed=1)
     a, m = str(tmp_path / "a"), ["--metric", "reward/extrinsic"]
     return {
         "no such dir": ([str(tmp_path / "nope"), *m], f"error: {tmp_path / 'nope'}: no such directory"),
@@ -163,11 +169,12 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
         "unlogged metric": ([a, "--metric", "eval/succes_rate"],
                             "error: --metric eval/succes_rate: no run logged it; logged: reward/extrinsic"),
         "unknown group-by": ([a, *m, "--group-by", "rewrd"], "error: --group-by rewrd: no run has it"),
+        "no common frames": ([str(tmp_path / "d"), *m], "error: reward/extrinsic of method fig3a_box: seeds share no frames: one starts at 300"),
     }
 
 
 @pytest.mark.parametrize("case", ["no such dir", "no runs", "two groups", "two envs", "unlogged metric",
-                                  "unknown group-by"])
+                                  "unknown group-by", "no common frames"])
 def test_bad_input_gets_one_line(tmp_path, case):
     args, message = bad_inputs(tmp_path)[case]
     result = cli(*args)

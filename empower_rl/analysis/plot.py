@@ -91,6 +91,8 @@ def curve(series: Sequence[tuple[np.ndarray, np.ndarray]], *, window: int = 1, r
     """Mean and CI over seeds of ``series``, one ``(frames, values)`` pair per seed, each
     smoothed over ``window`` points and interpolated onto the common frames."""
     start, end = max(f[0] for f, _ in series), min(f[-1] for f, _ in series)
+    if start > end:
+        raise PlotError(f"seeds share no frames: one starts at {start:,.0f}, after another ends at {end:,.0f}")
     frames = np.unique(np.concatenate([f for f, _ in series]))
     frames = frames[(frames >= start) & (frames <= end)]
     seeds = np.stack([np.interp(frames, f, smooth(v, window)) for f, v in series])
@@ -144,8 +146,9 @@ def method_keys(runs: Sequence[Run], group_by: Sequence[str] | None) -> list[str
     """The keys whose values name the methods: ``group_by`` if given (each checked); else,
     of the Hydra choices that differ across runs (``logger`` aside), the first that alone
     splits the runs as all of them together do, in Hydra's order (the defaults list read
-    backwards: experiment, method, ..., reward, algorithm), or all of them when none does;
-    else the differing command-line overrides other than seed."""
+    backwards: method, ..., reward, algorithm; experiment last, as figure3e_her is one half
+    of fig3e_pick_place), or all of them when none does; else the differing command-line
+    overrides other than seed."""
     if group_by:
         for key in group_by:
             if all(r.select(key) is None for r in runs):
@@ -158,7 +161,8 @@ def method_keys(runs: Sequence[Run], group_by: Sequence[str] | None) -> list[str
         keys = dict.fromkeys(o.lstrip("+~").split("=", 1)[0] for r in runs for o in r.overrides if "=" in o)
         return [k for k in keys if k != "seed" and len({str(r.select(k)) for r in runs}) > 1]
     whole = partition(runs, differing)
-    return next(([k] for k in differing if partition(runs, [k]) == whole), differing)
+    alone = sorted(differing, key=lambda k: k == "experiment")
+    return next(([k] for k in alone if partition(runs, [k]) == whole), differing)
 
 
 def partition(runs: Sequence[Run], keys: Sequence[str]) -> set[frozenset[int]]:
@@ -216,7 +220,10 @@ def curves_of(methods: dict[str, list[Run]], metrics: Sequence[str], *, window: 
         for metric in dict.fromkeys([*metrics, *(d for d in DIAGNOSTICS if d in logged)]):
             found = [s for s in (series(r, metric) for r in runs) if s is not None]
             if found:
-                out[label, metric] = curve(found, window=window)
+                try:
+                    out[label, metric] = curve(found, window=window)
+                except PlotError as err:
+                    raise PlotError(f"{metric} of method {label}: {err}") from None
     return out
 
 
@@ -288,13 +295,13 @@ def main(argv: Sequence[str] | None = None) -> None:
             check_one_figure(runs)
         check_metrics(runs, args.metric)
         keys = method_keys(runs, args.group_by)
+        methods = group(runs, keys)
+        curves = curves_of(methods, args.metric, window=args.smooth)
     except PlotError as err:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
-    methods = group(runs, keys)
     figures = dict.fromkeys(r.figure for r in runs if r.figure)
     title = args.title or ", ".join(figures) or ", ".join(p.name for p in args.paths)
-    curves = curves_of(methods, args.metric, window=args.smooth)
     text = table(methods, curves, args.metric)
     wrote = []
     if args.out is not None:
