@@ -134,6 +134,21 @@ def check_run_dir(run_dir: str | Path, resume: str | None) -> None:
         )
 
 
+def check_sweep_dir(job: DictConfig, num: int) -> None:
+    """Refuse a sweep whose job ``num`` would start over a run already in its directory
+    (a figure swept twice into one ``hydra.sweep.dir``); only the default subdir is known."""
+    from empower_rl import checkpoint
+
+    if OmegaConf.to_container(job.hydra.sweep, resolve=False)["subdir"] != "${hydra.job.num}":
+        return
+    last = checkpoint.existing(Path(job.hydra.sweep.dir) / str(num))
+    if last is not None:
+        raise ConfigError(
+            f"hydra.sweep.dir={job.hydra.sweep.dir}: job {num} already holds a run ({last}); "
+            "choose another hydra.sweep.dir, or resume that job alone with resume=<its dir>"
+        )
+
+
 def sweep_jobs(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> list[DictConfig]:
     """The config of each job that ``python train.py -m <overrides>`` launches, in launch
     order, composed as Hydra's basic sweeper composes them: an experiment's
@@ -170,19 +185,20 @@ def preflight(argv: Sequence[str], conf_dir: Path = CONF_DIR) -> None:
         return  # a malformed Hydra flag: Hydra reports it itself
     overrides = list(args.overrides)
     check_group_choices(overrides, conf_dir)
+    if args.cfg or args.info or args.help or args.hydra_help or args.shell_completion:
+        return  # prints, runs nothing
+    if args.config_name or args.config_path or args.config_dir or args.experimental_rerun:
+        return  # another primary config than conf/config.yaml: Hydra composes it
     if args.multirun:
         # Hydra writes the sweep directory before any job starts: check every job first
         try:
             jobs = sweep_jobs(overrides, conf_dir)
         except HydraException as err:
             raise ConfigError(str(err).strip().splitlines()[0]) from err
-        for job in jobs:
+        for num, job in enumerate(jobs):
             validate(job)
+            check_sweep_dir(job, num)
         return
-    if args.cfg or args.info or args.help or args.hydra_help or args.shell_completion:
-        return  # prints, runs nothing
-    if args.config_name or args.config_path or args.config_dir or args.experimental_rerun:
-        return  # another primary config than conf/config.yaml: Hydra composes it
     try:
         with initialize_config_dir(str(conf_dir), version_base="1.3"):
             cfg = compose("config", overrides=overrides, return_hydra_config=True)
