@@ -57,7 +57,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from empower_rl.nets import Activation, RunningNorm, glu_mlp
+from empower_rl.nets import Activation, RunningNorm, glu_mlp, zero_output_layer
 
 __all__ = ["MIBound", "VLBBound", "KLDBound", "JSDBound", "BOUNDS", "make_bound"]
 
@@ -251,6 +251,7 @@ class _CriticBound(MIBound):
         glu_layers: int = 0,
         glu_gates: int = 256,
         activation: Activation = "relu",
+        zero_init: bool = False,
     ) -> None:
         super().__init__(x_dim, y_dim, z_dim)
         self.net = glu_mlp(
@@ -261,6 +262,8 @@ class _CriticBound(MIBound):
             hidden=tuple(hidden),
             activation=activation,
         )
+        if zero_init:  # the untrained critic says T = 0 (no information) everywhere
+            zero_output_layer(self.net)
         self.norm = RunningNorm(x_dim + y_dim + z_dim)
 
     def _net_input(self, x, y, z):

@@ -70,6 +70,14 @@ def mlp(
     return nn.Sequential(*layers)
 
 
+def zero_output_layer(net: nn.Module) -> None:
+    """Zero the weights and bias of the last ``nn.Linear`` in ``net``: its output starts at 0
+    (an untrained intrinsic reward network then says nothing, instead of random values)."""
+    last = [m for m in net.modules() if isinstance(m, nn.Linear)][-1]
+    nn.init.zeros_(last.weight)
+    nn.init.zeros_(last.bias)
+
+
 class GLUStack(nn.Module):
     """``layers`` gated linear units, ``[B, in_dim] -> [B, gates]``.
 

@@ -15,6 +15,7 @@ from torch import nn
 from torchrl.data import Composite, TensorSpec
 from torchrl.modules import MLP
 
+from empower_rl.nets import zero_output_layer
 from empower_rl.rewards.base import IntrinsicReward, require_key
 
 OBJECT_STATE = "object_state"
@@ -26,12 +27,21 @@ class ForwardModel(nn.Module):
     The residual form is the same function class as predicting s^ex' directly, but an
     untrained model already predicts "the object stays put", so the ICM reward starts near
     zero where nothing moves, as the paper's adaptive weight (threshold 0.12) presumes.
+
+    With ``zero_init`` the output layer starts at zero, so the untrained model predicts
+    exactly "the object stays put" and the untrained ICM reward is ½‖s^ex' − s^ex‖², the
+    object's own motion. With PyTorch's default init the untrained residual g(s^ex, a) is a
+    random function of the action, and so is the reward on every step where nothing moves:
+    PPO chases it (measured: the policy left the object within five batches).
     """
 
-    def __init__(self, state_dim: int, action_dim: int, hidden: Sequence[int] = (256,)) -> None:
+    def __init__(self, state_dim: int, action_dim: int, hidden: Sequence[int] = (256,), *,
+                 zero_init: bool = False) -> None:
         super().__init__()
         self.net = MLP(in_features=state_dim + action_dim, out_features=state_dim,
                        num_cells=list(hidden), activation_class=nn.ReLU)
+        if zero_init:
+            zero_output_layer(self.net)
 
     def forward(self, state: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         return state + self.net(state, action)
@@ -69,11 +79,12 @@ class ICMReward(IntrinsicReward):
         lr: float = 1e-3,
         epochs: int = 1,
         minibatch_size: int | None = None,
+        zero_init: bool = False,
         name: str | None = None,
     ) -> None:
         super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size)
         state_dim = require_key(observation_spec, OBJECT_STATE, self.name).shape[-1]
-        self.model = ForwardModel(state_dim, action_spec.shape[-1], hidden)
+        self.model = ForwardModel(state_dim, action_spec.shape[-1], hidden, zero_init=zero_init)
 
     def errors(self, td: TensorDictBase) -> torch.Tensor:
         state, action, next_state = transition(td)
