@@ -240,6 +240,8 @@ class _CriticBound(MIBound):
     """A bound from a critic T(x, y, z) -> [B]; subclasses set the loss and read MI from T."""
 
     needs_x_neg = True
+    #: the critic value that means "no information" (pointwise MI 0): what zero_init starts at
+    no_information: float = 0.0
 
     def __init__(
         self,
@@ -262,8 +264,8 @@ class _CriticBound(MIBound):
             hidden=tuple(hidden),
             activation=activation,
         )
-        if zero_init:  # the untrained critic says T = 0 (no information) everywhere
-            zero_output_layer(self.net)
+        if zero_init:  # the untrained critic says "no information" everywhere
+            zero_output_layer(self.net, bias=self.no_information)
         self.norm = RunningNorm(x_dim + y_dim + z_dim)
 
     def _net_input(self, x, y, z):
@@ -312,6 +314,8 @@ class KLDBound(_CriticBound):
         >>> bound.loss(x, y, z, x_neg=z + torch.randn(3, 4, 1)).shape
         torch.Size([])
     """
+
+    no_information = 1.0  # T* = 1 + log-ratio
 
     def loss(self, x, y, z, *, log_px=None, x_neg=None):  # noqa: D102
         t_pos, t_neg = self._scores(x, y, z, x_neg)

@@ -70,12 +70,13 @@ def mlp(
     return nn.Sequential(*layers)
 
 
-def zero_output_layer(net: nn.Module) -> None:
-    """Zero the weights and bias of the last ``nn.Linear`` in ``net``: its output starts at 0
-    (an untrained intrinsic reward network then says nothing, instead of random values)."""
+def zero_output_layer(net: nn.Module, *, bias: float = 0.0) -> None:
+    """Zero the weights of the last ``nn.Linear`` in ``net`` and set its bias to ``bias``: its
+    output starts at that constant (an untrained intrinsic reward network then says nothing,
+    instead of a random function of its inputs)."""
     last = [m for m in net.modules() if isinstance(m, nn.Linear)][-1]
     nn.init.zeros_(last.weight)
-    nn.init.zeros_(last.bias)
+    nn.init.constant_(last.bias, bias)
 
 
 class GLUStack(nn.Module):
