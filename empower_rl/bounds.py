@@ -253,7 +253,7 @@ class _CriticBound(MIBound):
         glu_layers: int = 0,
         glu_gates: int = 256,
         activation: Activation = "relu",
-        zero_init: bool = False,
+        zero_init: bool = True,
     ) -> None:
         super().__init__(x_dim, y_dim, z_dim)
         self.net = glu_mlp(

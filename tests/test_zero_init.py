@@ -23,7 +23,7 @@ def test_untrained_zero_init_icm_rewards_motion_only_and_default_init_rewards_ac
     zero = ICMReward(observation_spec=spec, action_spec=Bounded(-1, 1, (4,)), zero_init=True)
     assert torch.all(zero.compute(td) == 0)  # nothing moved: no reward, whatever the action
     assert torch.allclose(zero.compute(moved), torch.full((64,), 0.5 * 0.1**2))
-    default = ICMReward(observation_spec=spec, action_spec=Bounded(-1, 1, (4,)))
+    default = ICMReward(observation_spec=spec, action_spec=Bounded(-1, 1, (4,)), zero_init=False)
     assert default.compute(td).std() > 0  # a random function of (s, a) where nothing moved
 
 

@@ -7,4 +7,4 @@ hidden: [512, 512, 216, 128, 64, 32]
 glu_layers: 0
 glu_gates: 256
 activation: relu
-zero_init: false          # true: the untrained critic outputs T = 0 (docs/results/diagnosis.md)
+zero_init: true           # the untrained critic outputs "no information"; false: PyTorch default init (docs/results/diagnosis.md)

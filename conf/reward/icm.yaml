@@ -10,4 +10,4 @@ components:
     lr: 1.0e-3
     epochs: 1             # passes over each batch (replay learners: each sample)
     minibatch_size: 1000
-    zero_init: false      # true: the untrained forward model predicts no motion (docs/results/diagnosis.md)
+    zero_init: true       # the untrained model predicts no motion; false: PyTorch default init (docs/results/diagnosis.md)

@@ -79,7 +79,7 @@ class ICMReward(IntrinsicReward):
         lr: float = 1e-3,
         epochs: int = 1,
         minibatch_size: int | None = None,
-        zero_init: bool = False,
+        zero_init: bool = True,
         name: str | None = None,
     ) -> None:
         super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size)
