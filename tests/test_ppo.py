@@ -107,3 +107,11 @@ def test_manipulation_metrics_count_contact_grasp_lift_and_tipping():
 def test_manipulation_metrics_skip_what_the_env_does_not_emit():
     td = TensorDict({"next": {"reward": torch.zeros(3, 1)}}, [3])
     assert manipulation_metrics(td) == {}
+
+
+def test_policy_head_gain_starts_the_mean_action_near_zero_in_every_state():
+    torch.manual_seed(0)
+    small = batch(make_ppo(scale="param", policy_head_gain=0.01), std=3.0).get("loc")
+    default = batch(make_ppo(scale="param"), std=3.0).get("loc")
+    assert small.abs().max() < 0.05
+    assert default.abs().max() > 0.2

@@ -13,4 +13,5 @@ max_grad_norm: 1.0
 # Not fixed by the paper (docs/results/ says what each choice measured):
 scale: state              # TanhNormal scale: state (a second policy head) or param (one log-std per action dim)
 scale_init: 1.0           # the untrained policy's scale (scale=param)
+policy_head_gain: null    # orthogonal init gain of the policy's last layer (0.01: SB3/CleanRL); null: PyTorch default
 obs_norm: false           # running standardization of the policy and critic inputs

@@ -51,6 +51,11 @@ class PPO(nn.Module):
             or ``"param"``, one learned log-std per action dimension shared by every state,
             as stable-baselines3 and CleanRL do.
         scale_init: the scale of the untrained policy (``"param"``).
+        policy_head_gain: orthogonal init gain of the policy's output layer (bias 0), as
+            stable-baselines3 (0.01) and CleanRL do: the untrained policy's mean action is then
+            ~0 in every state. ``None``: PyTorch's default init, whose mean action is a random
+            function of the state of order 0.1-1 (it drives the Fetch gripper away from the
+            object before anything is learned: docs/results/diagnosis.md).
         obs_norm: standardize the policy's and critic's inputs with running moments
             (clipped at ±5), folded in from each batch after its update, so the log-probs
             that a batch was collected with stay valid during its epochs.
@@ -82,6 +87,7 @@ class PPO(nn.Module):
         scale: Literal["state", "param"] = "state",
         scale_init: float = 1.0,
         obs_norm: bool = False,
+        policy_head_gain: float | None = None,
         device: str | torch.device = "cpu",
     ) -> None:
         super().__init__()
@@ -103,10 +109,14 @@ class PPO(nn.Module):
                 in_keys=["policy_params"], out_keys=["loc", "scale"],
             )
         n_out = 2 * n_act if scale == "state" else n_act
+        actor_mlp = MLP(in_features=n_in, out_features=n_out, num_cells=list(hidden))
+        if policy_head_gain is not None:
+            last = [m for m in actor_mlp.modules() if isinstance(m, nn.Linear)][-1]
+            nn.init.orthogonal_(last.weight, gain=policy_head_gain)
+            nn.init.zeros_(last.bias)
         actor_net = TensorDictSequential(
             *([self.input_norm] if obs_norm else []),
-            TensorDictModule(MLP(in_features=n_in, out_features=n_out, num_cells=list(hidden)),
-                             in_keys=net_keys, out_keys=["policy_params"]),
+            TensorDictModule(actor_mlp, in_keys=net_keys, out_keys=["policy_params"]),
             head,
         )
         self.policy = ProbabilisticActor(
