@@ -9,9 +9,10 @@ from empower_rl.analysis import staged
 
 
 def test_sweep_jobs_expand_the_experiments_params_and_seeds_replace_its_seed_list():
-    jobs = staged.sweep_jobs("figure3e_her")
-    assert [j[-1] for j in jobs] == [f"seed={s}" for s in range(10)]
-    assert staged.sweep_jobs("figure3e_her", seeds=[3, 4]) == [["seed=3"], ["seed=4"]]
+    jobs = staged.sweep_jobs("fig3a_box")
+    assert len(jobs) == 4 * 10 and jobs[0] == ["reward=none", "seed=0"] and jobs[3] == ["reward=empowerment_icm", "seed=0"]
+    # an alias experiment's params come through its defaults; seeds replace the seed list
+    assert staged.sweep_jobs("figure3e_her", seeds=[3, 4]) == [["method=her", "seed=3"], ["method=her", "seed=4"]]
     assert staged.job_name(["reward=empowerment_icm", "algorithm=ppo", "seed=2"]) == "empowerment_icm-ppo-s2"
 
 

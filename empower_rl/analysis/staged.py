@@ -41,7 +41,11 @@ def sweep_jobs(experiment: str, seeds: list[int] | None = None) -> list[list[str
     if not path.exists():
         choices = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
         raise SystemExit(f"error: experiment={experiment}: no such experiment; choose one of {', '.join(choices)}")
-    params = OmegaConf.select(OmegaConf.load(path), "hydra.sweeper.params") or {}
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):  # composed: aliases count
+        cfg = compose("config", overrides=[f"experiment={experiment}"], return_hydra_config=True)
+    params = OmegaConf.select(cfg, "hydra.sweeper.params") or {}
     parser = OverridesParser.create()
     axes: dict[str, list[str]] = {}
     for key, value in params.items():
