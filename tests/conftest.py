@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import os
+import random
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
@@ -12,10 +14,34 @@ from hydra import compose, initialize_config_dir
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("WANDB_SILENT", "true")
 # one intra-op thread: on 2 shared cores, two spinning threads slowed small nets tenfold
-torch.set_num_threads(1)
+THREADS = 1
+torch.set_num_threads(THREADS)
 
 ROOT = Path(__file__).resolve().parent.parent
 CONF = ROOT / "conf"
+
+
+@pytest.fixture(autouse=True)
+def isolated_rng():
+    """Every test starts from the same global state, whatever ran before it: ``random``,
+    ``numpy`` and ``torch`` seeded with 0 and one torch thread. A test's outcome then
+    depends on its own code only, in any order (``--reverse``, ``-p randomly``), alone
+    or in the full suite (issue 10: a learning test scored differently in the suite)."""
+    random.seed(0)
+    np.random.seed(0)
+    torch.manual_seed(0)
+    torch.set_num_threads(THREADS)
+    yield
+
+
+def pytest_addoption(parser):
+    parser.addoption("--reverse", action="store_true",
+                     help="run the collected tests in reverse order (an isolation check)")
+
+
+def pytest_collection_modifyitems(config, items):
+    if config.getoption("--reverse"):
+        items.reverse()
 
 
 @pytest.fixture
