@@ -162,6 +162,14 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
     def _render_callback(self) -> None:
         pass  # the parent moves a goal marker; lifting has none
 
+    @property
+    def compute_reward(self):
+        """Lifting has no goal, so no goal reward: the inherited goal-distance
+        ``compute_reward`` is hidden (``hasattr`` is False). Goal-env checkers
+        (stable-baselines3's, HER wrappers) take any env that has one for a goal env with
+        ``achieved_goal``/``desired_goal`` keys; the lift reward is :meth:`lift_reward`."""
+        raise AttributeError(f"{self.TASK_ID} is not goal-conditioned: it has no compute_reward; see lift_reward")
+
     # -- gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         # GoalEnv.reset insists on goal keys; lifting has none, so seed through gym.Env.

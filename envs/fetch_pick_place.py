@@ -50,7 +50,9 @@ class FetchPickAndPlaceEnv(FastFetchObservations, MujocoFetchPickAndPlaceEnv):
         action = check_action(TASK_ID, action, self.action_space.shape)
         obs, reward, terminated, truncated, info = super().step(action)
         info.update(self._diagnostics())
-        return obs, reward, terminated, truncated, info
+        # compute_reward gives numpy float32 (arrays for HER); step returns a Python float,
+        # as gymnasium's API and stable-baselines3's checker ask, and the lifting tasks do.
+        return obs, float(reward), terminated, truncated, info
 
     def reset(self, *, seed=None, options=None):
         obs, info = super().reset(seed=seed, options=options)

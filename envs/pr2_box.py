@@ -86,6 +86,8 @@ GRIP_DOWN = np.array([[0.0, 0.0, -1.0], [0.0, -1.0, 0.0], [-1.0, 0.0, 0.0]])
 TORSO_LIFT = 0.2  # m, of the PR2 torso's 0-0.31 m range
 TABLE_TOP_Z = 0.635
 BOX_EDGE = 0.06
+#: Height (m) of the box centre where a reset places it, before it settles on the table.
+BOX_DROP_Z = TABLE_TOP_Z + BOX_EDGE / 2
 #: Centre of the square that the box's reset position is drawn from (in front of the right
 #: shoulder), and the gripper's start above it.
 OBJECT_CENTRE = np.array([0.67, -0.19])
@@ -276,7 +278,7 @@ class PR2BoxEnv(gym.Env):
         for mask, names in ((self._left_finger, LEFT_FINGER_BODIES), (self._right_finger, RIGHT_FINGER_BODIES)):
             mask[[m.body(ROBOT_PREFIX + GRIPPER_PREFIX + b).id for b in names]] = True
         self.home_qpos = self._solve_home()
-        self.rest_height = TABLE_TOP_Z + BOX_EDGE / 2
+        self.rest_height = BOX_DROP_Z
 
         self.action_space = spaces.Box(-1.0, 1.0, (8,), np.float32)
         obs = self._observe()
@@ -318,7 +320,9 @@ class PR2BoxEnv(gym.Env):
         d.ctrl[self.arm_act] = self.home_qpos
         d.ctrl[self.finger_act] = FINGER_OPEN
         xy = OBJECT_CENTRE + self.np_random.uniform(-self.obj_range, self.obj_range, size=2)
-        d.qpos[self.object_qpos : self.object_qpos + 7] = [*xy, self.rest_height, 1.0, 0.0, 0.0, 0.0]
+        # Placed at a constant height, never at the last episode's settled one
+        # (``rest_height``): a reset with a seed must not depend on the env's history.
+        d.qpos[self.object_qpos : self.object_qpos + 7] = [*xy, BOX_DROP_Z, 1.0, 0.0, 0.0, 0.0]
         # Let contacts settle, then zero the box's residual velocity, so the first
         # object_state is the box at rest and robot motion alone leaves it unchanged.
         mujoco.mj_step(self.model, d, nstep=self.settle_substeps)

@@ -104,6 +104,71 @@ def test_torchrl_check_env_specs_with_the_configured_info_keys(task_env):
         env.close()
 
 
+@pytest.mark.parametrize("task", TASK_IDS)
+def test_gymnasium_and_stable_baselines3_env_checkers_pass(task):
+    """Peers check an env with these before training on it (issue 10: SB3 took the lifting
+    tasks for goal envs, PickAndPlace returned a numpy reward, PR2 reset kept history)."""
+    from gymnasium.utils.env_checker import check_env as gymnasium_check_env
+    from gymnasium.utils.passive_env_checker import env_render_passive_checker
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = envs.make(task).unwrapped
+    try:
+        # its render check would open a window for render_mode="human"; the offscreen
+        # modes are checked below
+        gymnasium_check_env(env, skip_render_check=True)
+        sb3_check_env(env, warn=False)
+    finally:
+        env.close()
+    for mode in [m for m in envs.make(task).metadata["render_modes"] if m != "human"]:
+        offscreen = envs.make(task, render_mode=mode, width=32, height=32)
+        try:
+            offscreen.reset(seed=0)
+            env_render_passive_checker(offscreen.unwrapped)
+        finally:
+            offscreen.close()
+
+
+def _physics_state(env) -> np.ndarray:
+    """Everything MuJoCo integrates from (time, qpos, qvel, act, ctrl, mocap, warm start...)."""
+    import mujoco
+
+    model, data = env.unwrapped.model, env.unwrapped.data
+    kind = mujoco.mjtState.mjSTATE_INTEGRATION
+    state = np.empty(mujoco.mj_stateSize(model, kind))
+    mujoco.mj_getState(model, data, state, kind)
+    return state
+
+
+def _episode(env, seed: int, steps: int = 20) -> list:
+    obs, info = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    out = [(obs, info)]
+    for _ in range(steps):
+        action = rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
+        out.append(env.step(action))
+    return out
+
+
+def test_reset_with_a_seed_restores_the_whole_simulator_state(task_env):
+    """An env's episode after other episodes equals a fresh env's, bit for bit: reset with a
+    seed leaves nothing of the env's history in the simulator (PR2 used to drop the box from
+    the last episode's settled height)."""
+    from gymnasium.utils.env_checker import data_equivalence
+
+    task, used = task_env
+    _episode(used, seed=3, steps=40)
+    _episode(used, seed=4, steps=40)
+    fresh = envs.make(task)
+    try:
+        used.reset(seed=0)
+        fresh.reset(seed=0)
+        np.testing.assert_array_equal(_physics_state(used), _physics_state(fresh), err_msg=task)
+        assert data_equivalence(_episode(used, seed=0), _episode(fresh, seed=0), exact=True), task
+    finally:
+        fresh.close()
+
+
 def _bad_action(kind: str, n: int) -> np.ndarray:
     if kind == "short":
         return np.zeros(n - 1)
