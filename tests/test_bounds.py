@@ -147,13 +147,19 @@ def _tracking_run(name: str, seed: int = 0):
 
 @pytest.mark.parametrize("name", list(BOUNDS))
 def test_pointwise_estimate_tracks_the_true_mi(name):
+    """Measured (issue 10) over seeds 0-7 (data, init, held-out draws), one thread:
+    correlation with the truth VLB 0.9987-0.9998, KLD 0.9976-0.9993, JSD 0.9977-0.9995;
+    RMSE VLB 0.010-0.029, KLD 0.022-0.076, JSD 0.024-0.083 nats (the true MI spans 0-1.42 nats)."""
     est, truth, _ = _tracking_run(name)
     corr = torch.corrcoef(torch.stack([est, truth]))[0, 1]
-    assert corr > 0.95, f"{name}: correlation {corr:.3f} with the true I(X;Y|Z=z)"
-    assert (est - truth).pow(2).mean().sqrt() < 0.25
+    assert corr > 0.99, f"{name}: correlation {corr:.4f} with the true I(X;Y|Z=z)"
+    rmse = (est - truth).pow(2).mean().sqrt()
+    assert rmse < 0.15, f"{name}: RMSE {rmse:.3f} nats"
 
 
 def test_vlb_does_not_exceed_the_truth():
+    """Measured over seeds 0-7: the largest excess over truth + 4 SE is -0.014..-0.005
+    (never above the truth), the mean sits 0.040-0.058 under its allowance."""
     est, truth, se = _tracking_run("vlb", seed=1)
     # A lower bound for each z: allow Monte Carlo noise (4 standard errors) and no more.
     excess = est - truth - 4 * se - 1e-3

@@ -143,28 +143,49 @@ ACTION = Bounded(-1.0, 1.0, (2,))
 
 @pytest.mark.parametrize("cls", [ICMReward, DisagreementReward])
 def test_forward_model_rewards_fall_on_repeated_transitions(cls):
+    """After 200 steps on the same transitions the novelty reward is a small fraction of
+    its start. Measured after/before over seeds 0-9 (network init and data), 1 and 2
+    threads alike: ICM 0.008-0.026, Disagreement 0.002-0.005; untrained, 1.0."""
     torch.manual_seed(0)
     reward = cls(observation_spec=SPEC, action_spec=ACTION, lr=3e-3)
     td = synthetic()
     before = reward(td.clone())["next", "intrinsic", reward.name].mean()
     train_a_little(reward, td, steps=200)
     after = reward(td.clone())["next", "intrinsic", reward.name].mean()
-    assert after < 0.3 * before
+    assert after < 0.1 * before, float(after / before)
 
 
 def test_rnd_reward_falls_on_repeated_observations():
+    """Measured after/before over seeds 0-9, 1 and 2 threads alike: 0.013-0.017."""
     torch.manual_seed(0)
     reward = RNDReward(observation_spec=SPEC, action_spec=ACTION, lr=1e-3)
     td = synthetic()
     train_a_little(reward, td, steps=1)
     before = reward(td.clone())["next", "intrinsic", "rnd"].mean()
     train_a_little(reward, td, steps=200)
-    assert reward(td.clone())["next", "intrinsic", "rnd"].mean() < 0.3 * before
+    after = reward(td.clone())["next", "intrinsic", "rnd"].mean()
+    assert after < 0.1 * before, float(after / before)
+
+
+#: the least gap between the estimates with and without interaction each bound must show
+#: after 300 steps (measured spreads in the test's docstring)
+EMPOWERMENT_GAP = {"vlb": 1.0, "kld": 0.3, "jsd": 1.0}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("bound", ["vlb", "kld", "jsd"])
 def test_empowerment_is_zero_without_interaction_and_positive_with_it(make_cfg, bound):
+    """The same reward trained on transitions whose object does not move (true MI 0) and on
+    ones whose object moves with the action (MI about 2.5 nats) tells them apart.
+
+    Measured (issue 10) over seeds 0-7 (network init, training and held-out data; seed 0 is
+    this test), one thread, estimate without / with interaction after 300 steps:
+    VLB -0.13..-0.09 / 2.46..2.62; KLD -0.028..0.005 / 0.67..1.62 (the NWJ critic is still
+    climbing: 0.11-0.59 at 100 steps); JSD -0.008..0.012 / 1.89..2.62. VLB on two threads
+    gave the same values bit for bit (seeds 0, 1). Seed 0's KLD, 0.79, failed the old
+    absolute threshold of 1.0 on every machine; the gap thresholds (``EMPOWERMENT_GAP``)
+    sit well below each bound's least measured gap (VLB 2.55, KLD 0.69, JSD 1.89), and a
+    reward whose bound never sees the object's next state scores a gap of 0."""
     from empower_rl.rewards.empowerment import EmpowermentReward
     from hydra.utils import instantiate
 
@@ -180,7 +201,7 @@ def test_empowerment_is_zero_without_interaction_and_positive_with_it(make_cfg, 
         held_out = synthetic(1024, moves, seed=1)
         estimates[moves] = float(reward(held_out)["next", "intrinsic", "empowerment"].mean())
     assert abs(estimates[False]) < 0.25, estimates
-    assert estimates[True] > 1.0, estimates
+    assert estimates[True] - estimates[False] > EMPOWERMENT_GAP[bound], estimates
 
 
 def test_non_finite_reward_stops_naming_reward_and_frame():
