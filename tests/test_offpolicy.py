@@ -251,7 +251,12 @@ def test_her_td_targets_read_the_online_normalizer(make_cfg, env):
 def test_ddpg_her_learns_fetch_reach():
     """End to end on the easiest goal task (gymnasium-robotics FetchReach, -1/0 reward):
     baselines' DDPG+HER on one worker solves it within a few thousand steps. Before the
-    target-normalizer fix this stayed at 0.1-0.4 success up to 15,000 frames."""
+    target-normalizer fix this stayed at 0.1-0.4 success up to 15,000 frames.
+
+    Measured (issue 10) on the same 10 evaluation episodes, seeds 0-4 (network init, env,
+    exploration), one thread: success 0.4-0.7 at 1,000 frames, 0.6-0.8 at 2,000, 0.8-1.0
+    at 3,000 and 1.0 for every seed at 4,000, the number tested; the threshold, 0.8, allows
+    two missed episodes of ten."""
     from empower_rl.algorithms.ddpg_her import DDPGHER
     from empower_rl.evaluate import Evaluator
 
@@ -314,8 +319,17 @@ def test_resumed_offpolicy_run_keeps_its_replay_buffer(make_cfg, tmp_path):
 @pytest.mark.slow
 def test_sac_learns_pendulum():
     """End to end on a classic continuous task with a dense reward: SAC swings Pendulum up
-    within a few thousand steps (a random policy scores about -1,200 to -1,700 here; this run
-    scored -1,727 at 2,000 frames and -228 at 6,000 when the test was written)."""
+    within a few thousand steps.
+
+    Measured (issue 10) on the same 10 evaluation episodes, with these settings (64x64
+    networks, lr 1e-3, one update per frame after 1,000 warm-up frames), seeds 0-4 (network
+    init, env and sampling), one thread: every seed swung up between 2,800 and 4,000
+    frames (three of five still below -800 at 3,600), scoring -171..-156 at 4,000,
+    -151..-149 at 4,800 and -301..-146 at 6,000, the number tested (seed 3 then loses part
+    of an episode or two). A random policy scores -1,213..-1,120 on these episodes (5
+    seeds). The threshold, -700, lies midway between the two: 400 under the worst trained
+    seed, 420 over the best random one. The test's former settings (256x256, lr 3e-4)
+    scored -1,116 at 6,000 frames, not yet swung up, on every machine."""
     from empower_rl.algorithms.sac import SAC
     from empower_rl.evaluate import Evaluator
 
@@ -323,7 +337,7 @@ def test_sac_learns_pendulum():
     pendulum = {"task": "Pendulum-v1", "max_episode_steps": 200}
     train_env = make_env(pendulum, num_envs=2, seed=0)
     sac = SAC(observation_spec=train_env.observation_spec, action_spec=train_env.action_spec,
-              policy_keys=["observation"], warmup_frames=1000, utd=1.0)
+              policy_keys=["observation"], warmup_frames=1000, utd=1.0, hidden=(64, 64), lr=1e-3)
     evaluator = Evaluator(pendulum, episodes=10, seed=123)
     try:
         for _ in range(15):  # 6,000 frames, 5,000 SAC steps
@@ -335,7 +349,7 @@ def test_sac_learns_pendulum():
     finally:
         train_env.close(raise_if_closed=False)
         evaluator.close()
-    assert score > -800
+    assert score > -700, score
 
 
 def test_success_curve_table_thins_rows_and_averages_train_success_since_the_last_row(tmp_path):

@@ -215,6 +215,8 @@ def test_rgb_array_renders_offscreen(task_env):
 
 @pytest.mark.parametrize("task", LIFT_IDS)
 def test_scripted_grasp_and_lift_earns_reward(task):
+    """Measured (issue 10) over reset seeds 0-19: every episode earned reward; the least
+    returns were FetchBox 195.6, FetchCylinder 1,974.6, FetchSphere 196.8, PR2Box 730.5."""
     env = envs.make(task)
     try:
         for seed in range(3):
@@ -232,6 +234,8 @@ def test_scripted_grasp_and_lift_earns_reward(task):
 
 @pytest.mark.parametrize("task", LIFT_IDS)
 def test_random_policy_rarely_earns_reward(task):
+    """Measured (issue 10) over 50 episodes (reset seeds 0-49, action seeds 0-4 per block of
+    ten): no random episode of any lifting task earned reward."""
     env = envs.make(task)
     env.action_space.seed(0)
     rewarded = 0
