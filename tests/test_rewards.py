@@ -185,11 +185,14 @@ def test_empowerment_is_zero_without_interaction_and_positive_with_it(make_cfg, 
     gave the same values bit for bit (seeds 0, 1). Seed 0's KLD, 0.79, failed the old
     absolute threshold of 1.0 on every machine; the gap thresholds (``EMPOWERMENT_GAP``)
     sit well below each bound's least measured gap (VLB 2.55, KLD 0.69, JSD 1.89), and a
-    reward whose bound never sees the object's next state scores a gap of 0."""
+    reward whose bound never sees the object's next state scores a gap of 0. The spreads were
+    measured with PyTorch's default init of the critics, so the test keeps it
+    (``bound.zero_init=false``; zero_init became the config default later, and passes too)."""
     from empower_rl.rewards.empowerment import EmpowermentReward
     from hydra.utils import instantiate
 
-    bound_factory = instantiate(make_cfg(f"bound={bound}").bound)
+    overrides = [f"bound={bound}"] + (["bound.zero_init=false"] if bound != "vlb" else [])
+    bound_factory = instantiate(make_cfg(*overrides).bound)
     estimates = {}
     for moves in (False, True):
         torch.manual_seed(0)
