@@ -33,8 +33,8 @@ def algorithm(make_cfg, option: str, env, *overrides: str):
                  policy_keys=list(cfg.env.policy_keys))
 
 
-def reward_pipeline(make_cfg, option: str, env):
-    cfg = make_cfg(f"reward={option}")
+def reward_pipeline(make_cfg, option: str, env, *overrides: str):
+    cfg = make_cfg(f"reward={option}", *overrides)
     return build(cfg.reward, observation_spec=env.observation_spec, action_spec=env.action_spec)
 
 
@@ -74,7 +74,9 @@ def icm_via_env(make_cfg, icm_state, actions):
 def test_replay_samples_carry_intrinsic_rewards_of_the_current_networks(make_cfg, env):
     torch.manual_seed(0)
     sac = algorithm(make_cfg, "sac", env, "algorithm.batch_size=64", "algorithm.warmup_frames=100000")
-    reward = reward_pipeline(make_cfg, "icm", env)
+    # PyTorch's init: a zero-initialized forward model already predicts these still
+    # transitions exactly, so "the model improved on them" could not be seen
+    reward = reward_pipeline(make_cfg, "icm", env, "reward.components.icm.zero_init=false")
     icm = reward.components[0]
     env.set_seed(0)
     rollout = env.rollout(STEPS, break_when_any_done=False)  # random actions, [2, 50]
