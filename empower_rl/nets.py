@@ -70,11 +70,16 @@ def mlp(
     return nn.Sequential(*layers)
 
 
+def output_layer(net: nn.Module) -> nn.Linear:
+    """The last ``nn.Linear`` of ``net``: the layer that output-init schemes set."""
+    return [m for m in net.modules() if isinstance(m, nn.Linear)][-1]
+
+
 def zero_output_layer(net: nn.Module, *, bias: float = 0.0) -> None:
     """Zero the weights of the last ``nn.Linear`` in ``net`` and set its bias to ``bias``: its
     output starts at that constant (an untrained intrinsic reward network then says nothing,
     instead of a random function of its inputs)."""
-    last = [m for m in net.modules() if isinstance(m, nn.Linear)][-1]
+    last = output_layer(net)
     nn.init.zeros_(last.weight)
     nn.init.constant_(last.bias, bias)
 

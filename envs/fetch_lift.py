@@ -216,13 +216,14 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
         return max(0.0, self.reward_scale * (height - self.height_threshold))
 
     def _diagnostics(self) -> dict[str, Any]:
-        obj = self.data.site("object0").xpos
+        site = self.data.site("object0")  # one name lookup per step
+        obj = site.xpos
         grip = self.data.site("robot0:grip").xpos
         height = float(obj[2] - getattr(self, "rest_height", self.height_offset))
         grip_distance = float(np.linalg.norm(grip - obj))
         reward = self.lift_reward(height, grip_distance)
         touching = self._touching()
-        tilt = float(np.arccos(np.clip(self.data.site("object0").xmat[8], -1.0, 1.0)))
+        tilt = float(np.arccos(np.clip(site.xmat[8], -1.0, 1.0)))
         # numpy scalars, not Python ones: TorchRL's info reader reads ``.dtype``;
         # is_success is float32 as gymnasium-robotics has it.
         return {

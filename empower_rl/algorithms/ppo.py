@@ -23,6 +23,7 @@ from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
 from empower_rl.algorithms.replay import InputNorm, in_features
+from empower_rl.nets import output_layer
 
 
 # metric name -> ClipPPOLoss output key
@@ -111,7 +112,7 @@ class PPO(nn.Module):
         n_out = 2 * n_act if scale == "state" else n_act
         actor_mlp = MLP(in_features=n_in, out_features=n_out, num_cells=list(hidden))
         if policy_head_gain is not None:
-            last = [m for m in actor_mlp.modules() if isinstance(m, nn.Linear)][-1]
+            last = output_layer(actor_mlp)
             nn.init.orthogonal_(last.weight, gain=policy_head_gain)
             nn.init.zeros_(last.bias)
         actor_net = TensorDictSequential(
