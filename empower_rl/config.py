@@ -157,7 +157,6 @@ def sweep_jobs(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> list[Dict
     from hydra import initialize_config_dir
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.global_hydra import GlobalHydra
-    from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.types import RunMode
 
     with initialize_config_dir(str(conf_dir), version_base="1.3"):
@@ -165,10 +164,31 @@ def sweep_jobs(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> list[Dict
         master = loader.load_configuration("config", list(overrides), run_mode=RunMode.MULTIRUN)
         if master.hydra.sweeper._target_ != f"{BasicSweeper.__module__}.{BasicSweeper.__name__}":
             return []
-        params = [f"{k}={v}" for k, v in (master.hydra.sweeper.params or {}).items()]
-        parsed = OverridesParser.create(config_loader=loader).parse_overrides(
-            params + list(master.hydra.overrides.task))
-        return [loader.load_sweep_config(master, list(job)) for job in BasicSweeper.split_arguments(parsed, None)[0]]
+        return [loader.load_sweep_config(master, job) for job in _split_sweep(loader, master)]
+
+
+def sweep_overrides(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> list[list[str]]:
+    """The overrides of each job that ``python train.py -m <overrides>`` launches, in launch
+    order (the lists :func:`sweep_jobs` composes), as Hydra's basic sweeper splits them."""
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.types import RunMode
+
+    with initialize_config_dir(str(conf_dir), version_base="1.3"):
+        loader = GlobalHydra.instance().config_loader()
+        master = loader.load_configuration("config", list(overrides), run_mode=RunMode.MULTIRUN)
+        return _split_sweep(loader, master)
+
+
+def _split_sweep(loader, master: DictConfig) -> list[list[str]]:
+    """The experiment's ``hydra.sweeper.params`` crossed with the command line's sweeps (a
+    command-line key replaces the param of the same key): one override list per job."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    params = [f"{k}={v}" for k, v in (master.hydra.sweeper.params or {}).items()]
+    parsed = OverridesParser.create(config_loader=loader).parse_overrides(params + list(master.hydra.overrides.task))
+    return [list(job) for job in BasicSweeper.split_arguments(parsed, None)[0]]
 
 
 def preflight(argv: Sequence[str], conf_dir: Path = CONF_DIR) -> None:

@@ -19,13 +19,11 @@ a plain ``train.py`` run directory that ``analysis.plot`` reads. Jobs run under 
 from __future__ import annotations
 
 import argparse
-import itertools
 import os
 import subprocess
 import sys
 from pathlib import Path
 
-from omegaconf import OmegaConf
 
 from empower_rl.config import CONF_DIR
 
@@ -35,31 +33,20 @@ ROOT = CONF_DIR.parent
 def sweep_jobs(experiment: str, seeds: list[int] | None = None) -> list[list[str]]:
     """The overrides of each job of ``experiment``'s sweep, seeds outermost (so each stage
     finishes the first seeds of every method before the later ones)."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from empower_rl.config import sweep_overrides
 
     path = CONF_DIR / "experiment" / f"{experiment}.yaml"
     if not path.exists():
         choices = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
         raise SystemExit(f"error: experiment={experiment}: no such experiment; choose one of {', '.join(choices)}")
-    from hydra import compose, initialize_config_dir
-
-    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):  # composed: aliases count
-        cfg = compose("config", overrides=[f"experiment={experiment}"], return_hydra_config=True)
-    params = OmegaConf.select(cfg, "hydra.sweeper.params") or {}
-    parser = OverridesParser.create()
-    axes: dict[str, list[str]] = {}
-    for key, value in params.items():
-        override = parser.parse_override(f"{key}={value}")
-        axes[key] = list(override.sweep_string_iterator()) if override.is_sweep_override() else [str(value)]
-    if seeds is not None:
-        axes["seed"] = [str(s) for s in seeds]
-    axes.setdefault("seed", ["0"])
-    others = [k for k in axes if k != "seed"]
+    cli = [f"experiment={experiment}"] + ([f"seed={','.join(str(s) for s in seeds)}"] if seeds is not None else [])
     jobs = []
-    for seed in axes["seed"]:
-        for combo in itertools.product(*(axes[k] for k in others)):
-            jobs.append([f"{k}={v}" for k, v in zip(others, combo)] + [f"seed={seed}"])
-    return jobs
+    for job in sweep_overrides(cli):  # Hydra's own split of the sweep, as `train.py -m` runs it
+        others = [o for o in job if not o.startswith(("experiment=", "seed="))]
+        seed = next((o for o in job if o.startswith("seed=")), "seed=0")
+        jobs.append(others + [seed])
+    seed_order = list(dict.fromkeys(job[-1] for job in jobs))
+    return sorted(jobs, key=lambda job: seed_order.index(job[-1]))  # stable: seeds outermost
 
 
 def job_name(job: list[str]) -> str:
