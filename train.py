@@ -21,12 +21,15 @@ def fail(err: Exception) -> None:
 
 @hydra.main(version_base="1.3", config_path="conf", config_name="config")
 def main(cfg: DictConfig) -> None:
-    from empower_rl.train import Interrupted, run
+    from empower_rl.train import Interrupted, WorkerDied, run
 
     try:
         run(cfg)
     except (ConfigError, RewardError) as err:
         fail(err)
+    except WorkerDied as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(1)
     except Interrupted as err:
         print(f"\n{err}", file=sys.stderr)
         sys.exit(130)

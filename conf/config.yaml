@@ -13,8 +13,11 @@ defaults:
 
 seed: 0                   # env resets, network init and action sampling
 device: cpu               # where the networks train (collector envs always step on CPU)
-resume: null              # a run directory or checkpoint .pt to continue from
+resume: auto              # auto: continue this run dir's own checkpoint if it has one (a requeued
+                          # job, a re-run sweep), else start fresh; a run dir or .pt to continue
+                          # from; null: always fresh (refuses a run dir that holds a run)
 checkpoint_every_frames: 100000
+checkpoint_every_minutes: null   # also checkpoint every N minutes of wall time (a float)
 checkpoint_replay: true   # replay algorithms: checkpoints also keep the replay buffer
 evaluation:               # the deterministic policy, extrinsic return and success only
   every_frames: 100000    # null: never (the end of training always evaluates when set)

@@ -2,8 +2,12 @@
 
 A checkpoint holds the algorithm (actor, critic, optimizer), the reward pipeline (networks,
 normalizers, their optimizers), the frame counter and the RNG states of this process. It is
-written to a temporary file and renamed, so an interrupted save never corrupts the last good
-checkpoint.
+written to a temporary file, synced to disk and renamed, so an interrupted save (kill -9,
+preemption) never corrupts the last good checkpoint; the one before it is kept too
+(``checkpoints/previous.pt``). Loading checks each candidate (it unpickles, its frame count
+is a non-negative integer, its tensors are finite) and falls back from ``last.pt`` to
+``previous.pt`` with one warning line. A state with non-finite weights is never written: the
+last good checkpoint stays (one warning line).
 
 Replay algorithms (SAC, DDPG+HER) also keep their replay buffer beside it
 (``checkpoints/replay/``: the stored transitions, oldest first, as a memory-mapped
@@ -29,6 +33,7 @@ from empower_rl.config import ConfigError
 
 CHECKPOINT_DIR = "checkpoints"
 LAST = "last.pt"
+PREVIOUS = "previous.pt"  # the checkpoint before last.pt, the fallback when last.pt is damaged
 REPLAY = "replay"
 
 
@@ -42,38 +47,106 @@ def set_rng_state(state: dict[str, Any]) -> None:
     random.setstate(state["python"])
 
 
-def save(run_dir: str | os.PathLike, state: dict[str, Any], *, name: str = LAST) -> Path:
-    """Write ``state`` to ``run_dir/checkpoints/<name>`` atomically; return the path."""
+def nonfinite(state: Any, prefix: str = "") -> str | None:
+    """The key path of the first floating-point tensor in ``state`` holding NaN or inf."""
+    if isinstance(state, torch.Tensor):
+        return prefix or "." if state.is_floating_point() and not torch.isfinite(state).all() else None
+    if isinstance(state, dict):
+        items = state.items()
+    elif isinstance(state, (list, tuple)):
+        items = enumerate(state)
+    else:
+        return None
+    for key, value in items:
+        found = nonfinite(value, f"{prefix}.{key}" if prefix else str(key))
+        if found is not None:
+            return found
+    return None
+
+
+def save(run_dir: str | os.PathLike, state: dict[str, Any], *, name: str = LAST) -> Path | None:
+    """Write ``state`` to ``run_dir/checkpoints/<name>`` atomically, the replaced ``last.pt``
+    becoming ``previous.pt``; return the path, or None (one warning) when ``state`` holds
+    non-finite values: such a checkpoint is never written, the last good one stays."""
+    bad = nonfinite(state)
+    if bad is not None:
+        warnings.warn(f"checkpoint not written at frame {state.get('frames')}: {bad} is not finite; "
+                      f"the last good checkpoint is kept", stacklevel=2)
+        return None
     directory = Path(run_dir) / CHECKPOINT_DIR
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / name
     tmp = path.with_suffix(".tmp")
-    torch.save(state, tmp)
+    with open(tmp, "wb") as f:
+        torch.save(state, f)
+        f.flush()
+        os.fsync(f.fileno())  # on disk before the rename makes it the checkpoint
+    if name == LAST and path.exists():
+        os.replace(path, directory / PREVIOUS)  # a kill between the renames leaves previous.pt
     os.replace(tmp, path)
     return path
 
 
-def resolve(resume: str | os.PathLike) -> Path:
-    """The checkpoint file that ``resume=`` names: a ``.pt`` file or a run directory."""
+def candidates(resume: str | os.PathLike) -> list[Path]:
+    """The checkpoint files ``resume=`` names, newest first: a ``.pt`` file, or a run
+    directory's ``last.pt`` then ``previous.pt``."""
     path = Path(resume).expanduser()
     if path.is_dir():
-        path = path / CHECKPOINT_DIR / LAST
-    if not path.is_file():
+        return [p for p in (path / CHECKPOINT_DIR / LAST, path / CHECKPOINT_DIR / PREVIOUS) if p.is_file()]
+    return [path] if path.is_file() else []
+
+
+def resolve(resume: str | os.PathLike) -> Path:
+    """The newest checkpoint file that ``resume=`` names (not yet checked: see :func:`load`)."""
+    found = candidates(resume)
+    if not found:
         raise ConfigError(
             f"resume={resume}: no such checkpoint; pass a run directory holding "
             f"{CHECKPOINT_DIR}/{LAST} or a checkpoint .pt file"
         )
-    return path
+    return found[0]
+
+
+def _check(state: Any) -> None:
+    if not isinstance(state, dict) or "frames" not in state:
+        raise ValueError("not an empower-rl checkpoint (no frame count)")
+    frames = state["frames"]
+    if isinstance(frames, bool) or not isinstance(frames, int) or frames < 0:
+        raise ValueError(f"frame count {frames!r} is not a non-negative integer")
+    bad = nonfinite(state)
+    if bad is not None:
+        raise ValueError(f"{bad} is not finite")
+
+
+def load_checked(resume: str | os.PathLike) -> tuple[Path, dict[str, Any]]:
+    """The newest intact checkpoint that ``resume=`` names and its path. A damaged
+    ``last.pt`` (truncated by a kill, bad frame count, non-finite values) falls back to
+    ``previous.pt`` with one warning line; none intact is a :class:`ConfigError`."""
+    found, problems = candidates(resume), []
+    resolve(resume)  # the no-such-checkpoint error
+    for path in found:
+        try:
+            state = torch.load(path, map_location="cpu", weights_only=False)
+            _check(state)
+        except Exception as err:  # unpickling a truncated file raises many kinds
+            problems.append(f"{path.name}: {str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__}")
+            continue
+        if problems:
+            warnings.warn(f"resume={resume}: {problems[0]} is damaged; using {path.name} "
+                          f"(frame {state['frames']})", stacklevel=2)
+        return path, state
+    raise ConfigError(f"resume={resume}: no intact checkpoint ({'; '.join(problems)})")
 
 
 def load(resume: str | os.PathLike) -> dict[str, Any]:
-    return torch.load(resolve(resume), map_location="cpu", weights_only=False)
+    """The newest intact checkpoint's state (see :func:`load_checked`)."""
+    return load_checked(resume)[1]
 
 
 def existing(run_dir: str | os.PathLike) -> Path | None:
-    """The last checkpoint of a run already in ``run_dir``, if any."""
-    path = Path(run_dir) / CHECKPOINT_DIR / LAST
-    return path if path.is_file() else None
+    """The newest checkpoint file of a run already in ``run_dir``, if any (not yet checked)."""
+    found = candidates(run_dir) if Path(run_dir).is_dir() else []
+    return found[0] if found else None
 
 
 def buffer_contents(buffer):

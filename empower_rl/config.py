@@ -14,6 +14,9 @@ from omegaconf import DictConfig, OmegaConf
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 
+LOGGER_MODES = ("offline", "online", "disabled")  # W&B's modes (logger.mode)
+
+
 class ConfigError(ValueError):
     """Bad input: the message names the offending key and the accepted values."""
 
@@ -72,11 +75,17 @@ def validate(cfg: DictConfig) -> None:
         raise ConfigError(
             f"checkpoint_every_frames={cfg.checkpoint_every_frames}: must be a positive integer or null"
         )
+    minutes = cfg.get("checkpoint_every_minutes")
+    if minutes is not None and (isinstance(minutes, bool) or not isinstance(minutes, (int, float)) or minutes <= 0):
+        raise ConfigError(f"checkpoint_every_minutes={minutes}: must be a positive number of minutes or null")
+    mode = OmegaConf.select(cfg, "logger.mode")
+    if mode is not None and mode not in LOGGER_MODES:
+        raise ConfigError(f"logger.mode={mode}: choose one of {', '.join(LOGGER_MODES)} (WANDB_MODE wins when set)")
     for key in ("evaluation.every_frames", "evaluation.episodes"):
         value = OmegaConf.select(cfg, key)
         if value is not None and (not isinstance(value, int) or value <= 0):
             raise ConfigError(f"{key}={value}: must be a positive integer" + (" or null" if "every" in key else ""))
-    if cfg.resume is not None:
+    if cfg.resume not in (None, "auto"):
         checkpoint.resolve(cfg.resume)
     check_settings(cfg, "algorithm")
 
@@ -123,29 +132,34 @@ def _choice(cfg: DictConfig, group: str) -> str | None:
 
 
 def check_run_dir(run_dir: str | Path, resume: str | None) -> None:
-    """Refuse to start a fresh run in a directory that already holds one."""
+    """With ``resume=null``, refuse to start a fresh run in a directory that already holds
+    one (``resume=auto``, the default, continues it instead)."""
     from empower_rl import checkpoint
 
     last = checkpoint.existing(run_dir)
     if last is not None and resume is None:
         raise ConfigError(
-            f"hydra.run.dir={run_dir}: already holds a run ({last}); pass resume={run_dir} "
-            "to continue it, or choose another hydra.run.dir"
+            f"hydra.run.dir={run_dir}: already holds a run ({last}) and resume=null; pass resume=auto "
+            f"(or resume={run_dir}) to continue it, or choose another hydra.run.dir"
         )
 
 
 def check_sweep_dir(job: DictConfig, num: int) -> None:
-    """Refuse a sweep whose job ``num`` would start over a run already in its directory
-    (a figure swept twice into one ``hydra.sweep.dir``); only the default subdir is known."""
+    """With ``resume=null``, refuse a sweep whose job ``num`` would start over a run already
+    in its directory (with ``resume=auto``, the default, a re-run of the same sweep into the
+    same ``hydra.sweep.dir`` continues unfinished jobs and skips finished ones); only the
+    default subdir is known."""
     from empower_rl import checkpoint
 
+    if job.get("resume") is not None:
+        return
     if OmegaConf.to_container(job.hydra.sweep, resolve=False)["subdir"] != "${hydra.job.num}":
         return
     last = checkpoint.existing(Path(job.hydra.sweep.dir) / str(num))
     if last is not None:
         raise ConfigError(
             f"hydra.sweep.dir={job.hydra.sweep.dir}: job {num} already holds a run ({last}); "
-            "choose another hydra.sweep.dir, or resume that job alone with resume=<its dir>"
+            "pass resume=auto to continue the sweep's jobs, or choose another hydra.sweep.dir"
         )
 
 

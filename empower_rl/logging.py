@@ -1,9 +1,14 @@
 """The one module that talks to W&B, CSV and TensorBoard (torchrl.record.loggers).
 
 CSV is always on (``<run dir>/csv/scalars/<metric>.csv``, one ``step,value`` row per log);
-``logger=wandb`` (the default) adds an offline W&B run under ``<run dir>/wandb`` (``wandb
-sync <run dir>/wandb/offline-run-*`` uploads it later), ``logger=tensorboard`` adds event files,
-``logger=csv`` is CSV alone. Metric names are namespaced: ``train/``, ``eval/``,
+``logger=wandb`` (the default) adds a W&B run under ``<run dir>/wandb``, offline unless
+``logger.mode`` (or the ``WANDB_MODE`` variable, which wins) says otherwise (``wandb sync <run
+dir>/wandb/offline-run-*`` uploads it later), ``logger=tensorboard`` adds event files,
+``logger=csv`` is CSV alone.
+
+A resumed run continues its logs: each CSV keeps one monotonic frame axis (rows past the
+checkpoint's frame, written after it by the interrupted attempt, are dropped first), and the
+W&B run keeps its id (``<run dir>/wandb/run_id``), so the dashboard shows one run. Metric names are namespaced: ``train/``, ``eval/``,
 ``reward/extrinsic``, ``reward/intrinsic/<name>``, ``loss/<name>``, ``perf/frames_per_s``.
 """
 
@@ -25,6 +30,7 @@ class RunLogger:
     Args:
         run_dir: the Hydra run directory.
         backends: extra backends besides CSV: any of ``"wandb"``, ``"tensorboard"``.
+        mode: W&B's mode, ``offline``/``online``/``disabled`` (``WANDB_MODE`` wins when set).
         name: the run's name (W&B run name); ``group``/``tags`` group runs of a sweep.
         config: the resolved config, logged as hyperparameters.
         total_frames, start_frame: the frame budget and where a resumed run starts.
@@ -35,6 +41,7 @@ class RunLogger:
         run_dir: str | os.PathLike,
         *,
         backends: Sequence[str] = (),
+        mode: str = "offline",
         name: str = "run",
         project: str = "empower-rl",
         group: str | None = None,
@@ -45,15 +52,21 @@ class RunLogger:
         progress: bool = True,
     ) -> None:
         run_dir = Path(run_dir)
+        trim_csv(run_dir / "csv" / "scalars", start_frame)
         self.loggers: list[Logger] = [CSVLogger(exp_name="csv", log_dir=str(run_dir))]
+        mode = os.environ.get("WANDB_MODE") or mode
         for backend in backends:
+            if backend == "wandb" and mode == "disabled":
+                continue
             if backend == "wandb":
                 from torchrl.record.loggers.wandb import WandbLogger
 
                 self.loggers.append(
                     WandbLogger(
                         exp_name=name,
-                        offline=True,
+                        offline=False,  # torchrl's offline=True forces WANDB_MODE for the whole process
+                        mode="offline" if mode == "dryrun" else mode,
+                        id=wandb_run_id(run_dir),
                         save_dir=str(run_dir),
                         project=project,
                         group=group,
@@ -97,3 +110,39 @@ class RunLogger:
         for logger in self.loggers:
             if logger.__class__.__name__ == "WandbLogger":
                 logger.experiment.finish()
+
+
+def wandb_run_id(run_dir: Path) -> str:
+    """The W&B run id of ``run_dir``: made once and kept in ``<run dir>/wandb/run_id``, so a
+    resumed run (``resume=``, a requeued job) logs into the same W&B run."""
+    path = run_dir / "wandb" / "run_id"
+    if path.is_file():
+        return path.read_text().strip()
+    import uuid
+
+    run_id = uuid.uuid4().hex[:8]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(run_id + "\n")
+    return run_id
+
+
+def trim_csv(scalars: Path, frame: int) -> None:
+    """Drop the rows after ``frame`` from every ``step,value`` CSV under ``scalars`` (written
+    by an attempt that died after its last checkpoint), so the resumed run appends to one
+    monotonic frame axis. Each file is rewritten atomically."""
+    if not scalars.is_dir():
+        return
+    for path in scalars.rglob("*.csv"):
+        lines = path.read_text().splitlines(keepends=True)
+        kept = [line for line in lines if _step(line) is None or _step(line) <= frame]
+        if len(kept) != len(lines):
+            tmp = path.with_suffix(".tmp")
+            tmp.write_text("".join(kept))
+            os.replace(tmp, path)
+
+
+def _step(line: str) -> float | None:
+    try:
+        return float(line.split(",", 1)[0])
+    except ValueError:
+        return None

@@ -5,13 +5,17 @@
     update_rewards train the intrinsic-reward networks on the batch
     update_policy  PPO epochs (or replay-buffer steps) on the mixed reward
     log            extrinsic return and success (the headline), losses, frames/s
-    checkpoint     every ``checkpoint_every_frames`` and at the end
+    checkpoint     every ``checkpoint_every_frames`` and ``checkpoint_every_minutes``, at the
+                   end, and at the next batch after SIGTERM/SIGUSR1/SIGUSR2 (empower_rl.stopping)
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import random
+import signal
+import sys
 import time
 from pathlib import Path
 
@@ -22,12 +26,13 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 
 from empower_rl import checkpoint
-from empower_rl.config import ConfigError, check_run_dir, hydra_choices, validate
+from empower_rl.config import ConfigError, _choice, check_run_dir, validate
 from empower_rl.diagnostics import manipulation_metrics
 from empower_rl.envs import make_collector, probe_specs
 from empower_rl.evaluate import Evaluator
 from empower_rl.logging import RunLogger
 from empower_rl.rewards import MissingKeyError
+from empower_rl.stopping import StopSignals
 
 
 def build(node: DictConfig, **kwargs):
@@ -66,14 +71,21 @@ def bound_used(cfg: DictConfig) -> bool:
 
 
 def run_identity(cfg: DictConfig) -> tuple[str, str, list[str]]:
-    """The run's name, W&B group and tags, from Hydra's runtime choices."""
-    choices = hydra_choices()
+    """The run's name, W&B group and tags, from Hydra's runtime choices.
+
+    A W&B group is one curve of a figure: the figure (``logger.group``, else the experiment,
+    else the env) with the algorithm, the reward and, when the reward reads it, the bound, so
+    ``algorithm=ppo,sac`` or a bound sweep never average into one group. The name adds the
+    env and the seed."""
+    choices = {g: c for g in ("algorithm", "reward", "env", "bound", "experiment") if (c := _choice(cfg, g))}
     algo, reward = choices.get("algorithm", "ppo"), choices.get("reward", "none")
-    group = cfg.logger.group or choices.get("experiment") or f"{reward}-{cfg.env.name}"
+    bound = [choices["bound"]] if bound_used(cfg) and "bound" in choices else []
+    figure = cfg.logger.group or choices.get("experiment") or cfg.env.name
+    group = "-".join([figure, algo, reward, *bound])
     tags = [f"{g}:{choices[g]}" for g in ("algorithm", "reward", "env", "bound", "experiment") if g in choices]
     if not bound_used(cfg):  # sweeps cross bound with every reward; say which runs ignore it
         tags = [t if not t.startswith("bound:") else f"{t}(unused)" for t in tags]
-    return f"{algo}-{reward}-{cfg.env.name}-s{cfg.seed}", group, tags + list(cfg.logger.tags)
+    return "-".join([algo, reward, *bound, cfg.env.name, f"s{cfg.seed}"]), group, tags + [f"figure:{figure}"] + list(cfg.logger.tags)
 
 
 def build_pieces(cfg: DictConfig):
@@ -109,76 +121,158 @@ def update(batch: TensorDictBase, reward, algorithm, *, frames: int) -> tuple[Te
     return batch, metrics
 
 
+def resolve_resume(cfg: DictConfig, run_dir: Path) -> str | None:
+    """The checkpoint to continue from: ``resume=auto`` is ``run_dir``'s own when it has one
+    (a requeued job, a sweep re-run into the same directory), else a fresh start."""
+    if cfg.resume == "auto":
+        return str(run_dir) if checkpoint.existing(run_dir) is not None else None
+    return cfg.resume
+
+
 def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, float]:
     """Train as ``cfg`` says, writing logs and checkpoints into ``run_dir``; return the last
     metrics. ``run_dir`` defaults to Hydra's output directory."""
     validate(cfg)
     run_dir = Path(run_dir or _hydra_run_dir())
     check_run_dir(run_dir, cfg.resume)
+    resume = resolve_resume(cfg, run_dir)
+    col, ev = cfg.collector, cfg.evaluation
+    state = checkpoint.load(resume) if resume is not None else None
+    frames = int(state["frames"]) if state is not None else 0
+    if frames >= col.total_frames:  # a finished job of a re-run sweep or a requeue
+        print(f"{run_dir}: already trained {frames} frames (collector.total_frames={col.total_frames}); "
+              "nothing to do", file=sys.stderr, flush=True)
+        return {}
     seed_everything(cfg.seed)
     env_cfg, reward, algorithm = build_pieces(cfg)
-    frames = 0
-    if cfg.resume is not None:
-        state = checkpoint.load(cfg.resume)
+    if state is not None:
         algorithm.load_state_dict(state["algorithm"])
         reward.load_state_dict(state["reward"])
         checkpoint.set_rng_state(state["rng"])
-        frames = int(state["frames"])
         if keeps_replay(cfg, algorithm):
-            checkpoint.load_replay(cfg.resume, algorithm.buffer, frames=frames)
+            checkpoint.load_replay(resume, algorithm.buffer, frames=frames)
+    del state
+    saved_at = frames if resume is not None and Path(resume).resolve() == run_dir.resolve() else None
 
     def save() -> None:
-        checkpoint.save(run_dir, {"algorithm": algorithm.state_dict(), "reward": reward.state_dict(),
-                                  "frames": frames, "rng": checkpoint.rng_state(),
-                                  "config": OmegaConf.to_container(cfg, resolve=True)})
-        if keeps_replay(cfg, algorithm):
-            checkpoint.save_replay(run_dir, algorithm.buffer, frames=frames)
+        nonlocal saved_at
+        if saved_at == frames:  # nothing new since the last checkpoint
+            return
+        path = checkpoint.save(run_dir, {"algorithm": algorithm.state_dict(), "reward": reward.state_dict(),
+                                         "frames": frames, "rng": checkpoint.rng_state(),
+                                         "config": OmegaConf.to_container(cfg, resolve=True)})
+        if path is not None:
+            saved_at = frames
+            if keeps_replay(cfg, algorithm):
+                checkpoint.save_replay(run_dir, algorithm.buffer, frames=frames)
 
-    col, ev = cfg.collector, cfg.evaluation
     name, group, tags = run_identity(cfg)
     logger = RunLogger(
-        run_dir, backends=list(cfg.logger.backends), name=name, project=cfg.logger.project,
-        group=group, tags=tags, config={**OmegaConf.to_container(cfg, resolve=True), "bound_used": bound_used(cfg)},
+        run_dir, backends=list(cfg.logger.backends), mode=cfg.logger.get("mode", "offline"), name=name,
+        project=cfg.logger.project, group=group, tags=tags,
+        config={**OmegaConf.to_container(cfg, resolve=True), "bound_used": bound_used(cfg)},
         total_frames=col.total_frames, start_frame=frames, progress=cfg.progress,
     )
-    if frames >= col.total_frames:
-        logger.close()
-        return {}
-    collector = make_collector(
-        env_cfg, algorithm.policy, num_envs=col.num_envs, num_workers=col.num_workers,
-        frames_per_batch=col.frames_per_batch, total_frames=col.total_frames - frames,
-        seed=cfg.seed + frames, device=cfg.device,
-    )
-    evaluate = Evaluator(env_cfg, episodes=ev.episodes, seed=cfg.seed + 1) if ev.every_frames else None
+    collector = evaluate = None
+    signals = StopSignals(on_force=lambda signum: _force_exit(signum, collector, run_dir, saved_at))
     every = Every(cfg.checkpoint_every_frames, frames), Every(ev.every_frames, frames)
+    clock = Clock(cfg.get("checkpoint_every_minutes"))
     tic, metrics = time.perf_counter(), {}
     try:
-        for batch in collector:  # collect
-            collected = time.perf_counter()
-            batch, metrics = update(batch.to(cfg.device), reward, algorithm, frames=frames)
-            collector.update_policy_weights_()
-            frames += batch.numel()
-            toc = time.perf_counter()
-            metrics.update(episode_metrics(batch, env_cfg.get("success_key")))
-            metrics.update({"perf/frames_per_s": batch.numel() / (toc - tic),
-                            "perf/collect_s": collected - tic, "perf/update_s": toc - collected})
-            if evaluate is not None and (every[1].due(frames) or frames >= col.total_frames):
-                metrics.update(evaluate(algorithm.policy))
-            logger.log(metrics, step=frames)  # log
-            logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in PROGRESS if k in metrics})
-            if every[0].due(frames):  # checkpoint
-                save()
-            tic = time.perf_counter()
+        with signals:
+            with StopSignals.ignored():  # the workers leave the stop signals to this process
+                collector = make_collector(
+                    env_cfg, algorithm.policy, num_envs=col.num_envs, num_workers=col.num_workers,
+                    frames_per_batch=col.frames_per_batch, total_frames=col.total_frames - frames,
+                    seed=cfg.seed + frames, device=cfg.device,
+                )
+            evaluate = Evaluator(env_cfg, episodes=ev.episodes, seed=cfg.seed + 1) if ev.every_frames else None
+            batches = iter(collector)
+            while signals.received is None:
+                try:
+                    batch = next(batches)  # collect
+                except StopIteration:
+                    break
+                except RuntimeError as err:  # TorchRL: "At least one process failed: worker 0 (exit code -9)"
+                    if "process failed" not in str(err):
+                        raise
+                    save()  # the networks are between updates: nothing trained is lost
+                    which = str(err).split(": ", 1)[-1].split(". ")[0]  # "worker 0 (exit code -9)"
+                    raise WorkerDied(f"collector {which.replace(' (', ' died (', 1)} at frame {frames}; "
+                                     f"{_kept(run_dir, saved_at)}; continue with resume=auto") from None
+                collected = time.perf_counter()
+                batch, metrics = update(batch.to(cfg.device), reward, algorithm, frames=frames)
+                collector.update_policy_weights_()
+                frames += batch.numel()
+                toc = time.perf_counter()
+                metrics.update(episode_metrics(batch, env_cfg.get("success_key")))
+                metrics.update({"perf/frames_per_s": batch.numel() / (toc - tic),
+                                "perf/collect_s": collected - tic, "perf/update_s": toc - collected})
+                if evaluate is not None and (every[1].due(frames) or frames >= col.total_frames):
+                    metrics.update(evaluate(algorithm.policy))
+                logger.log(metrics, step=frames)  # log
+                logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in PROGRESS if k in metrics})
+                if every[0].due(frames) | clock.due():  # checkpoint (both periods advance)
+                    save()
+                tic = time.perf_counter()
+            save()  # the end, or the stop signal's safe point
     except KeyboardInterrupt:
         save()  # an interrupted run keeps every frame it trained on
         raise Interrupted(f"interrupted at frame {frames}; checkpoint saved, continue with resume={run_dir}") from None
     finally:
-        collector.shutdown()
+        if collector is not None:
+            collector.shutdown()
         logger.close()
         if evaluate is not None:
             evaluate.close()
-    save()
+    if signals.received is not None:
+        print(f"{signals.name}: stopped at frame {frames}; {_kept(run_dir, saved_at)}; continue with "
+              f"resume=auto in the same run directory", file=sys.stderr, flush=True)
+        signals.chain()  # a launcher's own handler (submitit: requeue this job)
+        raise Stopped(signals.received)
     return metrics
+
+
+def _kept(run_dir: Path, saved_at: int | None) -> str:
+    last = checkpoint.existing(run_dir)
+    if last is None:
+        return "no checkpoint written yet"
+    return f"checkpoint {last}" + (f" (frame {saved_at})" if saved_at is not None else "")
+
+
+def _force_exit(signum: int, collector, run_dir: Path, saved_at: int | None) -> None:
+    """The second stop signal: kill the workers, say what is kept; the caller exits."""
+    for proc in getattr(collector, "procs", ()):
+        with contextlib.suppress(Exception):
+            proc.kill()
+    print(f"{signal.Signals(signum).name} again: exiting now; {_kept(run_dir, saved_at)}",
+          file=sys.stderr, flush=True)
+
+
+class WorkerDied(RuntimeError):
+    """A collector worker process died (killed, or an env raised in ``step``)."""
+
+
+class Stopped(SystemExit):
+    """The run stopped at a safe point on a stop signal, its checkpoint written; the exit
+    status is 128 + the signal, as if the signal had ended it."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(128 + signum)
+
+
+class Clock:
+    """``due()`` is true once each ``minutes`` of wall time (never when ``minutes`` is None)."""
+
+    def __init__(self, minutes: float | None) -> None:
+        self.period = None if minutes is None else 60.0 * float(minutes)
+        self.next = None if self.period is None else time.monotonic() + self.period
+
+    def due(self) -> bool:
+        if self.next is None or time.monotonic() < self.next:
+            return False
+        self.next = time.monotonic() + self.period
+        return True
 
 
 class Interrupted(KeyboardInterrupt):

@@ -89,15 +89,18 @@ def test_a_sweep_override_that_one_of_its_algorithms_lacks_is_refused_before_the
     assert not (tmp_path / "sweep").exists()
 
 
-def test_a_sweep_into_a_directory_that_holds_its_runs_is_refused(tmp_path):
+def test_a_sweep_into_a_directory_that_holds_its_runs_is_refused_with_resume_null(tmp_path):
+    """resume=null (always fresh) refuses to sweep over runs; resume=auto, the default, lets
+    the re-run continue them (tests/test_survival.py runs that)."""
     from empower_rl import checkpoint
 
     checkpoint.save(tmp_path / "1", {"frames": 7})
     before = sorted(p.name for p in tmp_path.rglob("*"))
     with pytest.raises(ConfigError, match=rf"^hydra.sweep.dir={tmp_path}: job 1 already holds a run"):
-        preflight(["-m", "experiment=fig3a_box", "seed=0,1", f"hydra.sweep.dir={tmp_path}"])
+        preflight(["-m", "experiment=fig3a_box", "seed=0,1", "resume=null", f"hydra.sweep.dir={tmp_path}"])
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
-    preflight(["-m", "experiment=fig3a_box", "seed=0,1", f"hydra.sweep.dir={tmp_path / 'fresh'}"])
+    preflight(["-m", "experiment=fig3a_box", "seed=0,1", "resume=null", f"hydra.sweep.dir={tmp_path / 'fresh'}"])
+    preflight(["-m", "experiment=fig3a_box", "seed=0,1", f"hydra.sweep.dir={tmp_path}"])
 
 
 @pytest.mark.slow

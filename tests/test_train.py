@@ -77,9 +77,9 @@ def test_interrupted_run_keeps_a_checkpoint_and_resumes_in_place(make_cfg, tmp_p
         run(cfg, run_dir=tmp_path)
     assert checkpoint.load(tmp_path)["frames"] == 0  # interrupted inside the first update
     monkeypatch.setattr(PPO, "update", original)
-    with pytest.raises(ConfigError, match="already holds a run"):
-        run(cfg, run_dir=tmp_path)  # a fresh run never overwrites it
-    run(make_cfg(*TINY, "collector.total_frames=300", f"resume={tmp_path}"), run_dir=tmp_path)
+    with pytest.raises(ConfigError, match="already holds a run"):  # resume=null: always fresh,
+        run(make_cfg(*TINY, "collector.total_frames=300", "resume=null"), run_dir=tmp_path)  # never over it
+    run(cfg, run_dir=tmp_path)  # resume=auto (the default) continues the run in its directory
     assert checkpoint.load(tmp_path)["frames"] == 300
     assert [s for s, _ in scalars(tmp_path, "loss/policy")] == [100, 200, 300]
 
@@ -124,7 +124,7 @@ def test_bad_input_gets_one_line_and_writes_nothing(tmp_path, override, message)
 def test_existing_run_is_never_overwritten(tmp_path):
     checkpoint.save(tmp_path, {"frames": 7})
     before = sorted(p.name for p in tmp_path.rglob("*"))
-    result = train(f"hydra.run.dir={tmp_path}")
+    result = train(f"hydra.run.dir={tmp_path}", "resume=null")
     assert result.returncode == 2 and "already holds a run" in result.stderr
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
     assert checkpoint.load(tmp_path)["frames"] == 7

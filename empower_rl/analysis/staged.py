@@ -61,10 +61,9 @@ def frames_done(run_dir: Path) -> int:
     """The frame count of ``run_dir``'s checkpoint, 0 without one."""
     from empower_rl import checkpoint
 
-    last = checkpoint.existing(run_dir)
-    if last is None:
+    if checkpoint.existing(run_dir) is None:
         return 0
-    return int(checkpoint.load(last)["frames"])
+    return int(checkpoint.load(run_dir)["frames"])
 
 
 def run_stage(experiment: str, job: list[str], run_dir: Path, frames: int, extra: list[str]) -> int:

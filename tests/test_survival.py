@@ -1,0 +1,351 @@
+"""Runs that survive (issue 12): stop signals, kill -9, damaged checkpoints, dead workers,
+requeue under submitit, sweep re-runs, and logs that continue. Real subprocesses, no mocks."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+
+from empower_rl import checkpoint
+from empower_rl.config import ConfigError
+from empower_rl.train import Clock, run
+
+from .conftest import ROOT, TINY
+
+# a small run that a signal can catch mid-way: 100 frames a batch, no evaluation
+BASE = ("logger=csv", "progress=false", "reward=icm", "collector.num_envs=2", "collector.num_workers=2",
+        "collector.frames_per_batch=100", "algorithm.epochs=1", "algorithm.minibatch_size=50",
+        "evaluation.every_frames=null")
+FAULTY = ("env.task=tests.faulty:FaultyFetchBox-v0",)
+
+
+def steps(run_dir: Path, name: str = "perf/frames_per_s") -> list[int]:
+    path = run_dir / "csv" / "scalars" / f"{name}.csv"
+    return [int(float(r.split(",")[0])) for r in path.read_text().split()] if path.exists() else []
+
+
+def start(run_dir: Path, *overrides: str, multirun: bool = False) -> subprocess.Popen:
+    args = [sys.executable, str(ROOT / "train.py"), *(["-m"] if multirun else []), *BASE, *overrides]
+    if not multirun:
+        args.append(f"hydra.run.dir={run_dir}")
+    return subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # its own process group: killpg reaches the workers
+
+
+def wait_for_frames(proc: subprocess.Popen, run_dir: Path, frames: int, timeout: float = 300) -> int:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        done = max(steps(run_dir), default=0)
+        if done >= frames:
+            return done
+        if proc.poll() is not None:
+            raise AssertionError(f"the run ended (rc {proc.returncode}) before {frames} frames: "
+                                 + proc.stderr.read()[-2000:])
+        time.sleep(0.2)
+    proc.kill()
+    raise AssertionError(f"no {frames} frames within {timeout} s")
+
+
+def read_until(proc: subprocess.Popen, text: str, timeout: float = 60) -> str:
+    """Read ``proc``'s stderr line by line until a line holds ``text``; return what was read."""
+    import selectors
+
+    seen, deadline = "", time.monotonic() + timeout
+    with selectors.DefaultSelector() as sel:
+        sel.register(proc.stderr, selectors.EVENT_READ)
+        while time.monotonic() < deadline:
+            if sel.select(timeout=1.0):
+                line = proc.stderr.readline()
+                seen += line
+                if text in line:
+                    return seen
+                if not line:
+                    break
+    raise AssertionError(f"no {text!r} on stderr: {seen[-2000:]}")
+
+
+def finish(proc: subprocess.Popen, timeout: float = 300) -> tuple[int, str]:
+    _, err = proc.communicate(timeout=timeout)
+    return proc.returncode, err
+
+
+def last_line(stderr: str) -> str:
+    lines = [line for line in stderr.strip().splitlines() if line.strip()]
+    return lines[-1] if lines else ""
+
+
+def assert_one_frame_axis(run_dir: Path, total: int) -> None:
+    """Every 100-frame batch logged exactly once, in order, up to ``total``."""
+    assert steps(run_dir) == list(range(100, total + 1, 100))
+    assert steps(run_dir, "loss/policy") == list(range(100, total + 1, 100))
+
+
+# -- checkpoints -------------------------------------------------------------------------
+
+
+def test_the_last_two_checkpoints_are_kept_and_a_damaged_one_falls_back(tmp_path):
+    checkpoint.save(tmp_path, {"frames": 100, "w": torch.ones(3)})
+    checkpoint.save(tmp_path, {"frames": 200, "w": torch.ones(3)})
+    assert checkpoint.load(tmp_path / "checkpoints" / "previous.pt")["frames"] == 100
+    assert checkpoint.load(tmp_path)["frames"] == 200
+    last = tmp_path / "checkpoints" / "last.pt"
+    last.write_bytes(last.read_bytes()[: last.stat().st_size // 2])  # a kill mid-write of a copy
+    with pytest.warns(UserWarning, match=r"last.pt: .* is damaged; using previous.pt \(frame 100\)") as caught:
+        assert checkpoint.load(tmp_path)["frames"] == 100
+    assert len(caught) == 1
+    prev = tmp_path / "checkpoints" / "previous.pt"
+    prev.write_bytes(b"")
+    with pytest.raises(ConfigError, match=rf"^resume={tmp_path}: no intact checkpoint \(last.pt: .*; previous.pt: "):
+        checkpoint.load(tmp_path)
+
+
+def test_a_checkpoint_with_a_bad_frame_count_is_not_used(tmp_path):
+    checkpoint.save(tmp_path, {"frames": 100})
+    checkpoint.save(tmp_path, {"frames": 200})
+    torch.save({"frames": -3}, tmp_path / "checkpoints" / "last.pt")
+    with pytest.warns(UserWarning, match="frame count -3"):
+        assert checkpoint.load(tmp_path)["frames"] == 100
+
+
+def test_non_finite_weights_are_never_written(tmp_path):
+    checkpoint.save(tmp_path, {"frames": 100, "algorithm": {"w": torch.ones(2)}})
+    with pytest.warns(UserWarning, match=r"not written at frame 200: algorithm.w is not finite"):
+        assert checkpoint.save(tmp_path, {"frames": 200, "algorithm": {"w": torch.tensor([1.0, float("nan")])}}) is None
+    assert checkpoint.load(tmp_path)["frames"] == 100
+    assert not (tmp_path / "checkpoints" / "previous.pt").exists()  # the good one was not rotated away
+
+
+@pytest.mark.slow
+def test_a_truncated_last_checkpoint_resumes_from_the_one_before(make_cfg, tmp_path):
+    run(make_cfg(*TINY), run_dir=tmp_path)  # checkpoints at 100 (previous.pt) and 200 (last.pt)
+    last = tmp_path / "checkpoints" / "last.pt"
+    last.write_bytes(last.read_bytes()[:1000])
+    with pytest.warns(UserWarning, match=r"using previous.pt \(frame 100\)"):
+        run(make_cfg(*TINY, "collector.total_frames=300"), run_dir=tmp_path)  # resume=auto
+    assert checkpoint.load(tmp_path)["frames"] == 300
+    # the row of frame 200 from the first attempt was dropped and written again: one axis
+    assert [s for s in steps(tmp_path, "loss/policy")] == [100, 200, 300]
+
+
+def test_checkpoint_clock(monkeypatch):
+    now = {"t": 1000.0}
+    monkeypatch.setattr(time, "monotonic", lambda: now["t"])
+    clock, never = Clock(0.5), Clock(None)
+    assert not clock.due()
+    now["t"] += 29
+    assert not clock.due()
+    now["t"] += 2
+    assert clock.due() and not clock.due()  # once per period
+    now["t"] += 31
+    assert clock.due()
+    now["t"] += 1e6
+    assert not never.due()
+
+
+# -- signals -----------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGUSR1])
+def test_a_stop_signal_checkpoints_and_a_rerun_finishes_the_frames(tmp_path, sig):
+    run_dir, total = tmp_path / "run", 1500
+    cmd = (f"collector.total_frames={total}", "checkpoint_every_frames=100000")  # no periodic checkpoint
+    proc = start(run_dir, *cmd)
+    wait_for_frames(proc, run_dir, 300)
+    os.kill(proc.pid, sig)  # the trainer alone, as `kill -TERM <pid>` does
+    rc, err = finish(proc, timeout=60)
+    assert rc == 128 + sig, err[-2000:]
+    stopped = checkpoint.load(run_dir)["frames"]
+    assert 300 <= stopped < total
+    assert f"{sig.name}: stopped at frame {stopped}; checkpoint {run_dir}/checkpoints/last.pt" in last_line(err)
+    assert "resume=auto" in last_line(err)
+    assert max(steps(run_dir)) == stopped  # the logs were flushed up to the checkpoint
+    rc, err = finish(start(run_dir, *cmd))  # the same command again: resume=auto continues it
+    assert rc == 0, err[-2000:]
+    assert checkpoint.load(run_dir)["frames"] == total
+    assert_one_frame_axis(run_dir, total)
+
+
+@pytest.mark.slow
+def test_a_second_signal_exits_at_once(tmp_path):
+    run_dir = tmp_path / "run"
+    proc = start(run_dir, "collector.total_frames=100000", "checkpoint_every_frames=200")
+    wait_for_frames(proc, run_dir, 300)
+    os.kill(proc.pid, signal.SIGTERM)
+    seen = read_until(proc, "stopping at the next batch")  # two signals sent at once coalesce
+    os.kill(proc.pid, signal.SIGTERM)
+    rc, err = finish(proc, timeout=30)
+    assert rc == 128 + signal.SIGTERM, (seen + err)[-2000:]
+    assert "SIGTERM again: exiting now; checkpoint" in err
+    assert checkpoint.load(run_dir)["frames"] >= 200  # the last periodic checkpoint stays intact
+
+
+@pytest.mark.slow
+def test_kill_9_loses_at_most_one_checkpoint_period(tmp_path):
+    run_dir, total, period = tmp_path / "run", 1500, 300
+    cmd = (f"collector.total_frames={total}", f"checkpoint_every_frames={period}")
+    proc = start(run_dir, *cmd)
+    wait_for_frames(proc, run_dir, 700)
+    os.killpg(proc.pid, signal.SIGKILL)  # trainer and workers, as a node failure would
+    proc.wait(timeout=30)
+    logged, kept = max(steps(run_dir)), checkpoint.load(run_dir)["frames"]
+    print(f"kill -9 at {logged} logged frames: checkpoint at {kept}, {logged - kept} frames lost")
+    assert 0 <= logged - kept <= period
+    rc, err = finish(start(run_dir, *cmd))
+    assert rc == 0, err[-2000:]
+    assert_one_frame_axis(run_dir, total)  # the rows after the checkpoint were dropped, not duplicated
+
+
+# -- dead workers ------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how,code", [("kill", "-9"), ("raise", "1")])
+def test_a_dead_worker_stops_the_run_with_one_line(tmp_path, how, code):
+    run_dir = tmp_path / "run"
+    tic = time.monotonic()
+    proc = start(run_dir, *FAULTY, "collector.total_frames=100000", "checkpoint_every_frames=100",
+                 "+env.kwargs.fail_after=120", f"+env.kwargs.how={how}")
+    rc, err = finish(proc, timeout=120)
+    assert rc == 1, err[-2000:]
+    line = last_line(err)
+    assert line.startswith(f"error: collector worker ") and f"died (exit code {code}) at frame " in line, line
+    frames = checkpoint.load(run_dir)["frames"]
+    assert f"checkpoint {run_dir}/checkpoints/last.pt (frame {frames})" in line
+    assert frames >= 100
+    print(f"worker {how}: run stopped {time.monotonic() - tic:.1f} s after its start")
+    assert time.monotonic() - tic < 120  # startup included; TorchRL notices the death within seconds
+
+
+# -- requeue and sweep re-runs -------------------------------------------------------------
+
+
+def _submitit_task(folder: Path) -> int | None:
+    """The pid of the submitit task process (the one running train.py's job) under ``folder``."""
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            cmdline = (proc / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"submitit.core._submit" in b" ".join(cmdline) and str(folder).encode() in b" ".join(cmdline):
+            return int(proc.name)
+    return None
+
+
+@pytest.mark.slow
+def test_submitit_local_requeues_a_signalled_job_which_finishes_in_place(tmp_path):
+    sweep, total = tmp_path / "sweep", 1200
+    proc = start(sweep, "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=20",
+                 f"hydra.sweep.dir={sweep}", f"collector.total_frames={total}", "checkpoint_every_frames=100000",
+                 "seed=0", multirun=True)
+    job = sweep / "0"
+    wait_for_frames(proc, job, 300)
+    task = _submitit_task(sweep / ".submitit")
+    assert task is not None, "no submitit task process found"
+    os.kill(task, signal.SIGUSR2)  # submitit's pre-timeout signal (Slurm's --signal), to the job alone
+    rc, err = finish(proc, timeout=300)
+    assert rc == 0, err[-2000:]
+    logs = "".join(p.read_text() for p in sorted((sweep / ".submitit").rglob("*_log.*")))
+    assert "SIGUSR2: stopped at frame" in logs and "Requeued job" in logs, logs[-3000:]
+    assert checkpoint.load(job)["frames"] == total
+    assert_one_frame_axis(job, total)
+
+
+@pytest.mark.slow
+def test_a_sweep_rerun_skips_finished_jobs_and_continues_interrupted_ones(tmp_path):
+    sweep = tmp_path / "sweep"
+    cmd = ("seed=0,1", f"hydra.sweep.dir={sweep}", "collector.total_frames=300", "checkpoint_every_frames=100")
+    rc, err = finish(start(sweep, *cmd, multirun=True))
+    assert rc == 0, err[-2000:]
+    # job 1 as a kill -9 after its checkpoint at 200 left it: previous.pt is the newest
+    (sweep / "1" / "checkpoints" / "last.pt").unlink()
+    assert checkpoint.load(sweep / "1")["frames"] == 200
+    rc, err = finish(start(sweep, *cmd, multirun=True))
+    assert rc == 0, err[-2000:]
+    assert f"{sweep / '0'}: already trained 300 frames (collector.total_frames=300); nothing to do" in err
+    assert err.count("nothing to do") == 1
+    assert checkpoint.load(sweep / "1")["frames"] == 300
+    assert steps(sweep / "1", "loss/policy") == [100, 200, 300]
+
+
+# -- logs ----------------------------------------------------------------------------------
+
+
+def test_wandb_keeps_its_run_id_on_resume_and_honours_the_mode(tmp_path, monkeypatch):
+    from empower_rl.logging import RunLogger
+
+    monkeypatch.delenv("WANDB_MODE", raising=False)
+    for start_frame in (0, 100):  # a run and its resumption
+        logger = RunLogger(tmp_path, backends=["wandb"], mode="offline", total_frames=200,
+                           start_frame=start_frame, progress=False)
+        logger.log({"x": 1.0}, step=start_frame + 100)
+        logger.close()
+    run_id = (tmp_path / "wandb" / "run_id").read_text().strip()
+    runs = sorted((tmp_path / "wandb").glob("offline-run-*"))
+    assert len(runs) == 2 and all(f"-{run_id}" in r.name for r in runs)
+
+    for env, mode in ((None, "disabled"), ("disabled", "offline")):  # WANDB_MODE wins when set
+        if env:
+            monkeypatch.setenv("WANDB_MODE", env)
+        RunLogger(tmp_path / f"{mode}-{env}", backends=["wandb"], mode=mode, total_frames=1, progress=False).close()
+        assert not (tmp_path / f"{mode}-{env}" / "wandb").exists()
+
+
+def test_trim_csv_keeps_rows_up_to_the_checkpoint_frame(tmp_path):
+    from empower_rl.logging import trim_csv
+
+    path = tmp_path / "scalars" / "train" / "x.csv"
+    path.parent.mkdir(parents=True)
+    path.write_text("100,1.0\n200,2.0\n300,3.0\n")
+    trim_csv(tmp_path / "scalars", 200)
+    assert path.read_text() == "100,1.0\n200,2.0\n"
+    trim_csv(tmp_path / "scalars", 0)
+    assert path.read_text() == ""
+
+
+def test_wandb_group_is_one_curve_and_the_name_carries_a_used_bound():
+    from hydra import compose, initialize_config_dir
+
+    from empower_rl.train import run_identity
+
+    from .conftest import CONF
+
+    def identity(*overrides):
+        with initialize_config_dir(str(CONF), version_base="1.3"):
+            return run_identity(compose("config", overrides=list(overrides), return_hydra_config=True))
+
+    name, group, tags = identity("algorithm=sac", "reward=empowerment_icm", "bound=vlb", "logger.group=fig4_offpolicy")
+    assert (name, group) == ("sac-empowerment_icm-vlb-fetch_box-s0", "fig4_offpolicy-sac-empowerment_icm-vlb")
+    assert "figure:fig4_offpolicy" in tags
+    name, group, _ = identity("reward=icm", "bound=vlb", "seed=3")  # icm does not read the bound
+    assert (name, group) == ("ppo-icm-fetch_box-s3", "fetch_box-ppo-icm")
+    _, group, _ = identity("experiment=fig3a_box", "reward=disagreement")
+    assert group == "fig3a_box-ppo-disagreement"
+
+
+def test_the_slurm_launcher_asks_for_the_pre_timeout_signal_and_requeues(tmp_path):
+    """conf/hydra/launcher/slurm.yaml composes over submitit's Slurm launcher, and the sbatch
+    script submitit writes from it carries the time limit and the pre-timeout signal."""
+    from hydra import compose, initialize_config_dir
+    from submitit.slurm.slurm import _make_sbatch_string
+
+    from .conftest import CONF
+
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        launcher = compose("config", overrides=["hydra/launcher=slurm"], return_hydra_config=True).hydra.launcher
+    assert launcher._target_.endswith("SlurmLauncher")
+    assert launcher.max_num_timeout > 0  # requeue on timeout (submitit's default 0 never requeues)
+    assert 0 < launcher.signal_delay_s < 60 * launcher.timeout_min
+    script = _make_sbatch_string(command="python train.py", folder=tmp_path, time=launcher.timeout_min,
+                                 signal_delay_s=launcher.signal_delay_s, cpus_per_task=launcher.cpus_per_task)
+    assert f"#SBATCH --signal=USR2@{launcher.signal_delay_s}" in script
+    assert f"#SBATCH --time={launcher.timeout_min}" in script
