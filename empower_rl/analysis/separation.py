@@ -9,7 +9,9 @@ every intrinsic reward of the run with the trained networks, and prints per grou
 (``still``: the object did not move; ``moved``: it moved more than 1 mm; ``contact``: a finger
 touches it; ``scripted lift``: the controller's steps with both fingers on the object) the
 mean raw and normalized value, and the AUC of ``moved`` vs ``still`` (the probability that a
-random moved step outscores a random still step: 0.5 means no separation).
+random moved step outscores a random still step: 0.5 means no separation), with the spread
+(std) over still steps, and the same for r^i, the mixed reward the algorithm optimizes: a
+reward that is noise away from the object steers the policy as much as its mean does.
 
     python -m empower_rl.analysis.separation ~/runs/diag/d1_default --episodes 60
 """
@@ -133,15 +135,18 @@ def report(reward, policy_batch: TensorDict, scripted_batch: TensorDict | None) 
             grasp = scripted_batch.get(("next", "grasp")).bool()
             columns.append(("scripted lift", scripted_batch, grasp))
     counts = " | ".join(f"{name} (n={int(mask.sum())})" for name, _, mask in columns)
-    lines = [f"| reward | {counts} | AUC moved vs still |", "|---" * (len(columns) + 2) + "|"]
-    for name in names:
+    lines = [f"| reward | {counts} | AUC moved vs still | std, still |", "|---" * (len(columns) + 3) + "|"]
+    # each component, then r^i as the algorithm sees it (normalized, weighted, summed)
+    keys = [(name, ("next", "intrinsic", name)) for name in names] + [("r_i (mixed)", ("next", "intrinsic_reward"))]
+    for name, key in keys:
         cells = []
         for _, batch, mask in columns:
-            value = batch.get(("next", "intrinsic", name)).float()
+            value = batch.get(key).float().reshape(mask.shape)
             cells.append(f"{float(value[mask].mean()):.4g}" if mask.any() else "-")
-        value = policy_batch.get(("next", "intrinsic", name)).float()
+        value = policy_batch.get(key).float().reshape(masks["still"].shape)
         separation = auc(value[masks["moved"]], value[masks["still"]])
-        lines.append(f"| {name} | " + " | ".join(cells) + f" | {separation:.3f} |")
+        spread = float(value[masks["still"]].std()) if masks["still"].sum() > 1 else float("nan")
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {separation:.3f} | {spread:.3g} |")
     return "\n".join(lines)
 
 
