@@ -22,11 +22,14 @@ def test_auc_counts_pairs_and_ties():
 @pytest.mark.slow
 def test_report_on_a_tiny_empowerment_icm_run(make_cfg, tmp_path, capsys):
     run(make_cfg(*TINY), run_dir=tmp_path)  # the default reward: empowerment_icm
-    assert separation.main([str(tmp_path), "--episodes", "2", "--scripted", "1"]) == 0
+    assert separation.main([str(tmp_path), "--episodes", "2", "--scripted", "1", "--per-step"]) == 0
     out = capsys.readouterr().out
     assert "at 200 frames (fetch_box)" in out
-    for name in ("icm", "empowerment", "w_icm", "scripted lift (n="):
+    for name in ("icm", "empowerment", "w_icm", "scripted lift (n=", "r_i (mixed)", "std, still"):
         assert f"| {name}" in out or name in out
+    steps = [line for line in out.splitlines() if line.startswith("| ") and line.split("|")[1].strip().isdigit()]
+    assert [int(line.split("|")[1]) for line in steps] == list(range(50))  # one row per step of the episode
+    assert all(0.0 <= float(line.split("|")[2]) <= 1.0 for line in steps)  # w_icm is a weight
 
 
 def test_run_without_a_checkpoint_is_one_line(tmp_path, capsys):

@@ -150,12 +150,33 @@ def report(reward, policy_batch: TensorDict, scripted_batch: TensorDict | None) 
     return "\n".join(lines)
 
 
+def per_step(reward, policy_batch: TensorDict) -> str:
+    """By time step of the episode (all envs reset together): the env-mean ICM weight and raw
+    ICM, how many envs stayed still, and the spread of r^i over them (the adaptive mix only)."""
+    with torch.no_grad():
+        batch = reward(policy_batch)
+    intrinsic = batch.get(("next", "intrinsic"))
+    if "w_icm" not in intrinsic.keys():
+        return "(no adaptive weight in this run's reward)"
+    shape = batch.batch_size
+    w, icm = intrinsic.get("w_icm").reshape(shape), intrinsic.get("icm").reshape(shape)
+    r_i = batch.get(("next", "intrinsic_reward")).reshape(shape)
+    still = groups(batch)["still"].reshape(shape)
+    lines = ["| step | w_icm (env mean) | icm (env mean) | still envs | r_i std over still envs |", "|---|---|---|---|---|"]
+    for t in range(shape[-1]):
+        s = still[:, t]
+        spread = f"{float(r_i[s, t].std()):.3g}" if s.sum() > 1 else "-"
+        lines.append(f"| {t} | {float(w[:, t].mean()):.3g} | {float(icm[:, t].mean()):.3g} | {int(s.sum())} | {spread} |")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run_dir", type=Path)
     parser.add_argument("--episodes", type=int, default=60, help="behaviour-policy episodes")
     parser.add_argument("--scripted", type=int, default=10, help="scripted grasp-and-lift episodes (0: none)")
     parser.add_argument("--seed", type=int, default=12345)
+    parser.add_argument("--per-step", action="store_true", help="also the adaptive weight by time step")
     args = parser.parse_args(argv)
     if checkpoint.existing(args.run_dir) is None:
         print(f"error: {args.run_dir}: no checkpoint (checkpoints/last.pt) to load", file=sys.stderr)
@@ -169,6 +190,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{args.run_dir} at {frames} frames ({env_cfg['name']}): "
           f"{args.episodes} policy episodes, {args.scripted} scripted")
     print(report(reward, policy_batch, scripted_batch))
+    if args.per_step:
+        print(per_step(reward, policy_batch))
     return 0
 
 
