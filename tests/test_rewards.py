@@ -118,6 +118,24 @@ def test_adaptive_weight_follows_the_env_averaged_icm_reward_per_step():
     torch.testing.assert_close(td["next", "intrinsic_reward"].squeeze(-1), w * icm + (1 - w) * 1.0)
 
 
+def test_adaptive_weight_averaged_over_the_batch_is_one_phase_for_every_step():
+    """``average: batch``: one weight for the whole collected batch (its mean ICM, 0.175 here),
+    where ``step`` switched at the second step only."""
+    mix = RewardMix(("icm", "empowerment"), adaptive={"icm": "icm", "empowerment": "empowerment",
+                                                      "average": "batch"}, normalize=False)
+    icm = torch.tensor([[0.0, 0.2], [0.1, 0.4]])
+    td = TensorDict({"next": {"reward": torch.zeros(2, 2, 1),
+                              "intrinsic": {"icm": icm, "empowerment": torch.ones(2, 2)}}}, [2, 2])
+    mix(td)
+    expected = 0.5 * (1 - torch.tanh(torch.tensor(200 * (0.175 - 0.12))))
+    torch.testing.assert_close(td["next", "intrinsic", "w_icm"], expected.expand(2, 2))
+    flat = TensorDict({"next": {"reward": torch.zeros(4, 1),  # a replay sample: both averages agree
+                                "intrinsic": {"icm": icm.reshape(4), "empowerment": torch.ones(4)}}}, [4])
+    torch.testing.assert_close(mix(flat)["next", "intrinsic", "w_icm"], expected.expand(4))
+    with pytest.raises(ValueError, match="reward.adaptive.average=env: choose one of step, batch"):
+        RewardMix(("icm", "empowerment"), adaptive={"icm": "icm", "empowerment": "empowerment", "average": "env"})
+
+
 def synthetic(n=512, moves=True, seed=0):
     """Transitions of a TanhNormal policy (as PPO's records them) whose next object state
     depends on the action (``moves``) or not."""

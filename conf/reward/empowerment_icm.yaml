@@ -9,3 +9,5 @@ adaptive:
   empowerment: empowerment
   threshold: 0.12
   slope: 200.0
+  average: step           # r_icm averaged over the envs at each time step (the paper); batch: over
+                          # the whole batch, a phase switch (docs/results/diagnosis.md section 5)

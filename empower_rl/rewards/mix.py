@@ -21,6 +21,13 @@ slope 200 and threshold 0.12, where r̄_icm is the *raw* ICM reward averaged ove
 envs at that time step: over every batch dim but the last (time) of a collected
 ``[num_envs, T]`` batch, over the batch of an env step ``[num_envs]``, and over the whole
 sample of a flat replay batch ``[N]`` (there the envs and steps are mixed).
+
+``adaptive.average: batch`` (not the paper's) averages r̄_icm over the whole collected batch,
+every env and time step, instead: the phase switch the paper describes ("after the average ICM
+reward reaches a certain threshold"), without the per-time-step switching that synchronized
+envs produce (``docs/results/diagnosis.md`` section 5: at the time steps when some envs move
+the object, every env of that step is paid the empowerment reward). It differs from ``step``
+on collected ``[num_envs, T]`` batches only.
 """
 
 from __future__ import annotations
@@ -36,6 +43,9 @@ from torchrl.envs import Transform
 from empower_rl.rewards.normalize import RunningNorm
 
 
+AVERAGES = ("step", "batch")  # adaptive.average: over the envs of each time step (the paper), or the batch
+
+
 class RewardMix(Transform):
     """Normalize, weight and add intrinsic rewards to the extrinsic one.
 
@@ -44,8 +54,9 @@ class RewardMix(Transform):
         beta: scale of the intrinsic reward in ``reward = r^e + beta * r^i``.
         weights: constant weight per component (default 1 each).
         normalize: divide each component by its running std (see ``normalize.py``).
-        adaptive: ``{"icm": <name>, "empowerment": <name>, "threshold": 0.12, "slope": 200}``
-            for the paper's adaptive weights (the two names' constant weights are ignored).
+        adaptive: ``{"icm": <name>, "empowerment": <name>, "threshold": 0.12, "slope": 200,
+            "average": "step"}`` for the paper's adaptive weights (the two names' constant
+            weights are ignored); ``average: batch`` averages ICM over the whole batch.
 
     Example:
         >>> from tensordict import TensorDict
@@ -68,6 +79,8 @@ class RewardMix(Transform):
             missing = [adaptive[k] for k in ("icm", "empowerment") if adaptive.get(k) not in names]
             if missing:
                 raise ValueError(f"reward.adaptive names {missing}, which are not among the components {list(names)}")
+            if adaptive.get("average", "step") not in AVERAGES:
+                raise ValueError(f"reward.adaptive.average={adaptive['average']}: choose one of {', '.join(AVERAGES)}")
         self.adaptive = dict(adaptive) if adaptive is not None else None
         self.names = tuple(names)
         self.beta = beta
@@ -101,7 +114,8 @@ class RewardMix(Transform):
             return self.weights
         icm, emp = self.adaptive["icm"], self.adaptive["empowerment"]
         raw = next_td.get(("intrinsic", icm))
-        dims = tuple(range(raw.ndim - 1)) if raw.ndim >= 2 else tuple(range(raw.ndim))
+        per_step = self.adaptive.get("average", "step") == "step"
+        dims = tuple(range(raw.ndim - 1)) if raw.ndim >= 2 and per_step else tuple(range(raw.ndim))
         mean_icm = raw.mean(dim=dims, keepdim=True).expand_as(raw) if dims else raw
         w_icm = 0.5 * (1 - torch.tanh(self.adaptive.get("slope", 200.0) * (mean_icm - self.adaptive.get("threshold", 0.12))))
         next_td.set(("intrinsic", "w_icm"), w_icm)
