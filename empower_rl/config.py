@@ -6,10 +6,15 @@ is accepted; ``train.py`` prints it and exits with status 2.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import fnmatch
+import math
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
@@ -41,69 +46,305 @@ def check_group_choices(overrides: Iterable[str], conf_dir: Path = CONF_DIR) -> 
                     )
 
 
-def _positive_int(cfg: DictConfig, key: str) -> int:
-    value = cfg.collector[key]
-    if not isinstance(value, int) or isinstance(value, bool) or value <= 0:
-        raise ConfigError(f"collector.{key}={value}: must be a positive integer")
-    return value
+@dataclass(frozen=True)
+class Rule:
+    """What a setting accepts: ``accepts(value)``, and the words an error uses for it."""
+
+    says: str
+    accepts: Callable[[Any], bool]
+
+    def or_null(self) -> Rule:
+        return Rule(f"{self.says} or null", lambda v: v is None or self.accepts(v))
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v: Any) -> bool:  # finite: an inf or nan setting is never meant
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+POSITIVE_INT = Rule("a positive integer", lambda v: _is_int(v) and v > 0)
+NON_NEGATIVE_INT = Rule("an integer >= 0", lambda v: _is_int(v) and v >= 0)
+POSITIVE = Rule("a number > 0", lambda v: _is_number(v) and v > 0)
+NON_NEGATIVE = Rule("a number >= 0", lambda v: _is_number(v) and v >= 0)
+NUMBER = Rule("a finite number", _is_number)
+BOOL = Rule("true or false", lambda v: isinstance(v, bool))
+DISCOUNT = Rule("a number in (0, 1]", lambda v: _is_number(v) and 0 < v <= 1)
+FRACTION = Rule("a number in [0, 1]", lambda v: _is_number(v) and 0 <= v <= 1)
+OPEN_FRACTION = Rule("a number in (0, 1)", lambda v: _is_number(v) and 0 < v < 1)
+LAYERS = Rule("a list of positive integers (hidden units per layer)",
+              lambda v: isinstance(v, list) and all(_is_int(x) and x > 0 for x in v))
+INTERVAL = Rule("a pair [low, high] with low < high",
+                lambda v: isinstance(v, list) and len(v) == 2 and all(map(_is_number, v)) and v[0] < v[1])
+ENTROPY = Rule("auto or a finite number", lambda v: v == "auto" or _is_number(v))
+
+# The value rules, by dotted key (fnmatch: ``*`` spans dots); the first pattern that matches
+# a key decides. Keyed on the setting's name, not its group, so a new algorithm or reward
+# with an ``lr`` or a ``gamma`` is checked without a line here; tests/test_bad_config.py
+# fails on a numeric setting in conf/ that no pattern matches.
+RULES: tuple[tuple[str, Rule], ...] = (
+    ("collector.*", POSITIVE_INT),
+    ("env.num_envs", POSITIVE_INT),
+    ("env.max_episode_steps", POSITIVE_INT),
+    ("seed", NON_NEGATIVE_INT),
+    ("checkpoint_every_frames", POSITIVE_INT.or_null()),
+    ("evaluation.every_frames", POSITIVE_INT.or_null()),
+    ("evaluation.episodes", POSITIVE_INT),
+    ("reward.*.minibatch_size", POSITIVE_INT.or_null()),  # null: the whole batch at once
+    ("*.lr", POSITIVE),
+    ("*_lr", POSITIVE),
+    ("*.gamma", DISCOUNT),
+    ("*.lmbda", FRACTION),
+    ("*.clip_epsilon", OPEN_FRACTION),
+    ("*.tau", DISCOUNT),
+    ("*.polyak", FRACTION),
+    ("*.random_eps", FRACTION),
+    ("*.hidden", LAYERS),
+    ("*.log_std_bounds", INTERVAL),
+    ("*.target_entropy", ENTROPY),
+    ("*.clip_return", POSITIVE.or_null()),  # null: unclipped
+    ("*.policy_head_gain", NON_NEGATIVE.or_null()),  # null: PyTorch's default init
+    ("*.threshold", NUMBER),
+    ("*.weights.*", NON_NEGATIVE),
+    ("*.glu_layers", NON_NEGATIVE_INT),
+    ("*.warmup_frames", NON_NEGATIVE_INT),
+    ("*.replay_k", NON_NEGATIVE_INT),
+    ("*.batch_size", POSITIVE_INT),
+    ("*.minibatch_size", POSITIVE_INT),
+    ("*.buffer_size", POSITIVE_INT),
+    ("*.epochs", POSITIVE_INT),
+    ("*_every", POSITIVE_INT),
+    ("*.members", POSITIVE_INT),
+    ("*.features", POSITIVE_INT),
+    ("*.negatives", POSITIVE_INT),
+    ("*.glu_gates", POSITIVE_INT),
+    ("*.utd", POSITIVE),
+    ("*.updates_per_frame", POSITIVE),
+    ("*.max_grad_norm", POSITIVE),
+    ("*.alpha_init", POSITIVE),
+    ("*.scale_init", POSITIVE),
+    ("*.clip_obs", POSITIVE),
+    ("*.slope", POSITIVE),
+    ("*_coeff", NON_NEGATIVE),
+    ("*.beta", NON_NEGATIVE),
+    ("*.action_l2", NON_NEGATIVE),
+    ("*.noise_eps", NON_NEGATIVE),
+    ("*zero_init", BOOL),
+    ("*.obs_norm", BOOL),
+    ("*.normalize", BOOL),
+    ("env.goal_conditioned", BOOL),
+    ("progress", BOOL),
+    ("checkpoint_replay", BOOL),
+)
+
+RESUME_AUTO = "auto"  # resume=auto: this run dir's own checkpoint if it has one (not a path)
+
+
+def rule_for(key: str) -> Rule | None:
+    """The rule of the dotted ``key`` (the first pattern of :data:`RULES` it matches)."""
+    return next((rule for pattern, rule in RULES if fnmatch.fnmatchcase(key, pattern)), None)
+
+
+def settings(cfg: DictConfig, prefix: str = "") -> Iterator[tuple[str, Any]]:
+    """``(dotted key, resolved value)`` of every setting in ``cfg`` but Hydra's own, lists
+    as one value. An interpolation of a whole node (``bound: ${bound}``) is skipped: its
+    settings are read where they are written."""
+    for key in cfg.keys():
+        if str(key).startswith("_") or (not prefix and key == "hydra"):
+            continue
+        path = f"{prefix}{key}"
+        try:
+            value = cfg[key]
+        except OmegaConfBaseException as err:
+            raise ConfigError(f"{path}: {str(err).strip().splitlines()[0]}") from err
+        if isinstance(value, DictConfig):
+            if not OmegaConf.is_interpolation(cfg, key):
+                yield from settings(value, f"{path}.")
+        elif isinstance(value, ListConfig):
+            if not OmegaConf.is_interpolation(cfg, key):
+                yield path, OmegaConf.to_container(value, resolve=True)
+        else:
+            yield path, value
+
+
+def check_values(cfg: DictConfig) -> None:
+    """Every setting that :data:`RULES` has a rule for holds a value the rule accepts."""
+    for key, value in settings(cfg):
+        rule = rule_for(key)
+        if rule is not None and not rule.accepts(value):
+            raise ConfigError(f"{key}={_show(value)}: must be {rule.says}")
+
+
+def _show(value: Any) -> str:
+    return "null" if value is None else str(value).lower() if isinstance(value, bool) else str(value)
+
+
+def check_top_level(cfg: DictConfig, conf_dir: Path = CONF_DIR) -> None:
+    """Refuse a top-level key that nothing reads (``+sed=3``): the accepted ones are those
+    of ``conf/config.yaml`` and the config groups."""
+    primary = OmegaConf.load(conf_dir / "config.yaml")
+    groups = [p.name for p in conf_dir.iterdir() if p.is_dir()]
+    accepted = [k for k in primary if k not in ("defaults", "hydra")] + groups
+    unknown = [k for k in cfg if k not in accepted and k != "hydra"]
+    if unknown:
+        raise ConfigError(f"{unknown[0]}: not a setting; the top-level settings are {', '.join(sorted(accepted))}")
+
+
+def check_device(device: Any) -> None:
+    """``device`` is one that torch knows and this machine has (a CUDA device only when
+    ``torch.cuda.is_available()``): otherwise the run fails after its directory is written."""
+    import torch
+
+    accepted = "choose cpu, cuda or cuda:<index>"
+    try:
+        dev = torch.device(str(device))
+    except (RuntimeError, TypeError, ValueError):
+        raise ConfigError(f"device={device}: not a torch device; {accepted}") from None
+    if dev.type == "cpu":
+        return
+    if dev.type != "cuda":
+        raise ConfigError(f"device={device}: not supported; {accepted}")
+    if not torch.cuda.is_available():
+        raise ConfigError(f"device={device}: CUDA is not available on this machine (torch {torch.__version__}); "
+                          "use device=cpu")
+    if dev.index is not None and dev.index >= torch.cuda.device_count():
+        raise ConfigError(f"device={device}: this machine has {torch.cuda.device_count()} CUDA device(s), "
+                          f"cuda:0 to cuda:{torch.cuda.device_count() - 1}")
+
+
+def run_kind(config: dict) -> dict[str, Any]:
+    """What a checkpoint's weights belong to (a resolved config, as ``run`` stores it): the
+    env, the algorithm and the reward (its components, their classes, the bound they use).
+    A resume that changes one of them would load weights into other networks."""
+    kind: dict[str, Any] = {
+        "env.name": config.get("env", {}).get("name"),
+        "env.task": config.get("env", {}).get("task"),
+        "algorithm": config.get("algorithm", {}).get("_target_"),
+    }
+    components = config.get("reward", {}).get("components") or {}
+    kind["reward"] = ", ".join(components) or "none"
+    for name, component in components.items():
+        kind[f"reward.components.{name}"] = component.get("_target_")
+        if isinstance(component.get("bound"), dict):
+            kind["bound"] = component["bound"].get("_target_")
+    return kind
+
+
+def check_resume(cfg: DictConfig) -> None:
+    """``resume=`` names a checkpoint, of a run of the same env, algorithm and reward."""
+    from empower_rl import checkpoint
+
+    if cfg.resume is None or cfg.resume == RESUME_AUTO:
+        return
+    state = checkpoint.load(cfg.resume)  # a ConfigError naming resume= when there is none
+    saved = state.get("config") if isinstance(state, dict) else None
+    if not isinstance(saved, dict):
+        return  # written before checkpoints kept their config: nothing to compare
+    there, here = run_kind(saved), run_kind(OmegaConf.to_container(cfg, resolve=True))
+    differ = [f"{k} {there.get(k)} (now {here.get(k)})" for k in {**there, **here} if there.get(k) != here.get(k)]
+    if differ:
+        raise ConfigError(f"resume={cfg.resume}: the checkpoint is of a run with another " + "; ".join(differ)
+                          + "; resume with the settings it was trained with, or start a fresh run")
 
 
 def validate(cfg: DictConfig) -> None:
-    """Check the values no schema can: budgets, divisibility, resume paths."""
-    from empower_rl import checkpoint
-
-    total = _positive_int(cfg, "total_frames")
-    num_envs = _positive_int(cfg, "num_envs")
-    workers = _positive_int(cfg, "num_workers")
-    per_batch = _positive_int(cfg, "frames_per_batch")
-    if num_envs % workers:
+    """Check the values no schema can: names, ranges, budgets, divisibility, the device,
+    resume paths. Names come first: a misspelt key is the likelier mistake."""
+    check_top_level(cfg)
+    for path, _ in target_nodes(cfg):
+        check_settings(cfg, path)
+    check_values(cfg)
+    col = cfg.collector
+    if col.num_envs % col.num_workers:
         raise ConfigError(
-            f"collector.num_envs={num_envs}: must be divisible by collector.num_workers={workers}"
+            f"collector.num_envs={col.num_envs}: must be divisible by collector.num_workers={col.num_workers}"
         )
-    if per_batch % num_envs:
+    if col.frames_per_batch % col.num_envs:
         raise ConfigError(
-            f"collector.frames_per_batch={per_batch}: must be a multiple of collector.num_envs={num_envs}"
+            f"collector.frames_per_batch={col.frames_per_batch}: must be a multiple of "
+            f"collector.num_envs={col.num_envs}"
         )
-    if total < per_batch:
+    if col.total_frames < col.frames_per_batch:
         raise ConfigError(
-            f"collector.total_frames={total}: must be at least collector.frames_per_batch={per_batch}"
+            f"collector.total_frames={col.total_frames}: must be at least "
+            f"collector.frames_per_batch={col.frames_per_batch}"
         )
-    if cfg.checkpoint_every_frames is not None and cfg.checkpoint_every_frames <= 0:
-        raise ConfigError(
-            f"checkpoint_every_frames={cfg.checkpoint_every_frames}: must be a positive integer or null"
-        )
-    for key in ("evaluation.every_frames", "evaluation.episodes"):
-        value = OmegaConf.select(cfg, key)
-        if value is not None and (not isinstance(value, int) or value <= 0):
-            raise ConfigError(f"{key}={value}: must be a positive integer" + (" or null" if "every" in key else ""))
-    if cfg.resume is not None:
-        checkpoint.resolve(cfg.resume)
-    check_settings(cfg, "algorithm")
+    unknown = [b for b in cfg.logger.backends if b not in LOGGER_BACKENDS]
+    if unknown:
+        raise ConfigError(f"logger.backends: no backend {unknown[0]}; choose from {', '.join(LOGGER_BACKENDS)} "
+                          "(CSV is always written)")
+    check_device(cfg.device)
+    check_resume(cfg)
 
 
-def check_settings(cfg: DictConfig, group: str) -> None:
-    """Every key of ``cfg[group]`` must be a keyword its ``_target_`` accepts. The command
-    line cannot add one (Hydra's struct mode refuses it), but an experiment file can: e.g.
-    ``experiment=smoke`` sets PPO's ``epochs``, which ``algorithm=sac`` does not have."""
+LOGGER_BACKENDS = ("wandb", "tensorboard")  # what RunLogger writes besides CSV
+
+
+def target_nodes(cfg: DictConfig, prefix: str = "") -> Iterator[tuple[str, DictConfig]]:
+    """``(dotted path, node)`` of every node with a ``_target_`` (algorithm, reward, each
+    reward component, bound), interpolated copies of a node left out."""
+    for key in cfg.keys():
+        if (not prefix and key == "hydra") or OmegaConf.is_interpolation(cfg, key):
+            continue
+        node = cfg._get_node(key)
+        if isinstance(node, DictConfig) and not node._is_none():
+            if "_target_" in node:
+                yield f"{prefix}{key}", node
+            yield from target_nodes(node, f"{prefix}{key}.")
+
+
+def check_settings(cfg: DictConfig, path: str) -> None:
+    """Every key of the node at ``path`` must be a keyword its ``_target_`` accepts, and a
+    keyword typed ``Literal[...]`` one of its choices. The command line cannot add a key
+    (Hydra's struct mode refuses it), but an experiment file can: e.g. ``experiment=smoke``
+    sets PPO's ``epochs``, which ``algorithm=sac`` does not have."""
     import inspect
 
     from hydra.utils import get_object
 
-    node = cfg.get(group)
-    if node is None or "_target_" not in node:
+    node = OmegaConf.select(cfg, path)
+    if not isinstance(node, DictConfig) or "_target_" not in node:
         return
-    params = inspect.signature(get_object(node._target_)).parameters
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
-        return
+    target = get_object(node._target_)
+    params = inspect.signature(target).parameters
     accepted = [k for k, p in params.items() if p.kind is not inspect.Parameter.VAR_POSITIONAL]
-    unknown = [k for k in node if not str(k).startswith("_") and k not in accepted]
-    if unknown:
+    keys = [k for k in node if not str(k).startswith("_")]
+    unknown = [k for k in keys if k not in accepted]
+    if unknown and not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
         experiment = _choice(cfg, "experiment")
+        what = f"{path}={_choice(cfg, path)}" if "." not in path else f"{target.__name__} ({path})"
         raise ConfigError(
-            f"{group}.{unknown[0]}: not a setting of {group}={_choice(cfg, group)}, which accepts "
-            + ", ".join(k for k in node if not str(k).startswith("_") and k in accepted)
+            f"{path}.{unknown[0]}: not a setting of {what}, which accepts "
+            + ", ".join(k for k in keys if k in accepted)
             + (f" (experiment={experiment} is selected)" if experiment else "")
         )
+    for key, choices in _literal_choices(target).items():
+        if key in node and not OmegaConf.is_interpolation(node, key) and node[key] not in choices:
+            raise ConfigError(f"{path}.{key}={_show(node[key])}: choose one of "
+                              + ", ".join(_show(c) for c in choices))
+
+
+def _literal_choices(target: Any) -> dict[str, tuple]:
+    """The keywords of ``target`` typed ``Literal[...]`` (or ``Literal[...] | None``), with
+    their choices; {} where the hints do not resolve."""
+    import inspect
+    import types
+    import typing
+
+    try:
+        hints = typing.get_type_hints(target.__init__ if inspect.isclass(target) else target)
+    except Exception:  # a hint naming a TYPE_CHECKING-only import: nothing to read
+        return {}
+    choices = {}
+    for key, hint in hints.items():
+        members = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else (hint,)
+        if not any(typing.get_origin(m) is typing.Literal for m in members):
+            continue
+        if all(typing.get_origin(m) is typing.Literal or m is type(None) for m in members):
+            choices[key] = tuple(c for m in members for c in (typing.get_args(m) or (None,)))
+    return choices
 
 
 def hydra_choices() -> dict[str, str]:
@@ -191,19 +432,64 @@ def _split_sweep(loader, master: DictConfig) -> list[list[str]]:
     return [list(job) for job in BasicSweeper.split_arguments(parsed, None)[0]]
 
 
+def hydra_error(err: Exception, overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> ConfigError:
+    """Hydra's composition error as one line that names the key: an override that does not
+    parse is quoted, and a key that is not in the config (``algorithm.lrr=1``, which
+    Hydra's struct mode refuses) is named with the settings its parent accepts."""
+    import re
+
+    from hydra import compose, initialize_config_dir
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    first = str(err).strip().splitlines()[0]
+    parser = OverridesParser.create()
+    for override in overrides:
+        try:
+            parser.parse_overrides([override])
+        except HydraException as bad:
+            why = [line for line in str(bad).strip().splitlines()
+                   if not line.startswith(("Error parsing override", "See "))]
+            return ConfigError(f"{override}: not an override Hydra parses ({why[0] if why else first}); "
+                               "write key=value, e.g. seed=1")
+    match = re.match(r"Could not override '([^']+)'", first)
+    if not match:
+        return ConfigError(first)
+    key = match.group(1)
+    parent, _, name = key.rpartition(".")
+    rest = [o for o in overrides if not o.lstrip("~+").startswith(f"{key}=")]
+    try:
+        with initialize_config_dir(str(conf_dir), version_base="1.3"):
+            cfg = compose("config", overrides=rest)
+    except HydraException:
+        return ConfigError(f"{key}: no such setting ({first})")
+    node = OmegaConf.select(cfg, parent) if parent else cfg
+    while parent and not isinstance(node, DictConfig):  # the nearest node that exists
+        parent = parent.rpartition(".")[0]
+        node = OmegaConf.select(cfg, parent) if parent else cfg
+    keys = ", ".join(k for k in node if not str(k).startswith("_"))
+    return ConfigError(f"{key}: no such setting; {parent or 'the top level'} accepts {keys}")
+
+
 def preflight(argv: Sequence[str], conf_dir: Path = CONF_DIR) -> None:
     """Validate the command line before Hydra creates or touches any output directory."""
-    from hydra import compose, initialize_config_dir
-    from hydra.errors import HydraException
-    from omegaconf import OmegaConf
-
     from hydra._internal.utils import get_args_parser  # Hydra's own command-line parser
+    from hydra.errors import HydraException
 
     try:
         args = get_args_parser().parse_args(list(argv))
     except SystemExit:
         return  # a malformed Hydra flag: Hydra reports it itself
     overrides = list(args.overrides)
+    try:
+        _preflight(args, overrides, conf_dir)
+    except HydraException as err:
+        raise hydra_error(err, overrides, conf_dir) from err
+
+
+def _preflight(args, overrides: list[str], conf_dir: Path) -> None:
+    from hydra import compose, initialize_config_dir
+
     check_group_choices(overrides, conf_dir)
     if args.cfg or args.info or args.help or args.hydra_help or args.shell_completion:
         return  # prints, runs nothing
@@ -211,19 +497,12 @@ def preflight(argv: Sequence[str], conf_dir: Path = CONF_DIR) -> None:
         return  # another primary config than conf/config.yaml: Hydra composes it
     if args.multirun:
         # Hydra writes the sweep directory before any job starts: check every job first
-        try:
-            jobs = sweep_jobs(overrides, conf_dir)
-        except HydraException as err:
-            raise ConfigError(str(err).strip().splitlines()[0]) from err
-        for num, job in enumerate(jobs):
+        for num, job in enumerate(sweep_jobs(overrides, conf_dir)):
             validate(job)
             check_sweep_dir(job, num)
         return
-    try:
-        with initialize_config_dir(str(conf_dir), version_base="1.3"):
-            cfg = compose("config", overrides=overrides, return_hydra_config=True)
-    except HydraException as err:
-        raise ConfigError(str(err).strip().splitlines()[0]) from err
+    with initialize_config_dir(str(conf_dir), version_base="1.3"):
+        cfg = compose("config", overrides=overrides, return_hydra_config=True)
     validate(cfg)
     try:
         run_dir = OmegaConf.select(cfg, "hydra.run.dir")
