@@ -2,7 +2,9 @@
 
 Composes ``conf/`` with Hydra and hands the config to :func:`empower_rl.train.run`. Bad input
 (an unknown option, a non-positive budget, ...) is caught before Hydra writes any output: one
-line on stderr naming the key and what is accepted, exit status 2.
+line on stderr naming the key and what is accepted, exit status 2. A NaN or inf met while
+training (guards.py) stops the run with one line naming the key and the frame, exit status 3,
+the last good checkpoint kept.
 """
 
 import sys
@@ -11,22 +13,24 @@ import hydra
 from omegaconf import DictConfig
 
 from empower_rl.config import ConfigError, preflight
-from empower_rl.rewards import RewardError
 
 
-def fail(err: Exception) -> None:
+def fail(err: Exception, status: int = 2) -> None:
     print(f"error: {err}", file=sys.stderr)
-    sys.exit(2)
+    sys.exit(status)
 
 
 @hydra.main(version_base="1.3", config_path="conf", config_name="config")
 def main(cfg: DictConfig) -> None:
+    from empower_rl.guards import EXIT_STATUS, NonFiniteError
     from empower_rl.train import Interrupted, run
 
     try:
         run(cfg)
-    except (ConfigError, RewardError) as err:
+    except ConfigError as err:
         fail(err)
+    except NonFiniteError as err:  # a reward's too (RewardError); run shut the collector down
+        fail(err, EXIT_STATUS)
     except Interrupted as err:
         print(f"\n{err}", file=sys.stderr)
         sys.exit(130)

@@ -242,7 +242,8 @@ def check_resume(cfg: DictConfig) -> None:
     saved = state.get("config") if isinstance(state, dict) else None
     if not isinstance(saved, dict):
         return  # written before checkpoints kept their config: nothing to compare
-    there, here = run_kind(saved), run_kind(OmegaConf.to_container(cfg, resolve=True))
+    here = {k: OmegaConf.to_container(cfg[k], resolve=True) for k in ("env", "algorithm", "reward")}
+    there, here = run_kind(saved), run_kind(here)
     differ = [f"{k} {there.get(k)} (now {here.get(k)})" for k in {**there, **here} if there.get(k) != here.get(k)]
     if differ:
         raise ConfigError(f"resume={cfg.resume}: the checkpoint is of a run with another " + "; ".join(differ)

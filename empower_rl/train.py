@@ -26,6 +26,7 @@ from empower_rl.config import ConfigError, check_run_dir, hydra_choices, validat
 from empower_rl.diagnostics import manipulation_metrics
 from empower_rl.envs import make_collector, probe_specs
 from empower_rl.evaluate import Evaluator
+from empower_rl.guards import check_finite
 from empower_rl.logging import RunLogger
 from empower_rl.rewards import MissingKeyError
 
@@ -103,9 +104,13 @@ def update(batch: TensorDictBase, reward, algorithm, *, frames: int) -> tuple[Te
     (``algorithm.replay``) stores it, recomputes the rewards on each sample with the current
     networks and trains the reward networks on those samples itself.
     """
+    # non-finite values stop the run where they first appear (guards.py), before a reward
+    # or a loss reads them and before a NaN weight is ever checkpointed
+    check_finite(batch, where="collected batch", frames=frames + batch.numel())
     batch = reward.apply(batch, frames=frames)
     metrics = {} if getattr(algorithm, "replay", False) else reward.update(batch, frames=frames)
     metrics.update(algorithm.update(batch, reward=reward, frames=frames))
+    check_finite(metrics, where="losses", frames=frames + batch.numel(), prefix="loss/")
     return batch, metrics
 
 

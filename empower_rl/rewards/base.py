@@ -24,8 +24,10 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Composite, Unbounded
 from torchrl.envs import Transform
 
+from empower_rl.guards import NonFiniteError
 
-class RewardError(RuntimeError):
+
+class RewardError(NonFiniteError):
     """An intrinsic reward or its loss went non-finite; training must not go on."""
 
 

@@ -1,0 +1,144 @@
+"""Bad input, names and values, gets one line naming the key, and nothing is written.
+
+One table (docs/bad_input.md lists the same refusals): every row runs through
+``config.preflight`` in this process, and the rows marked ``cli`` also through
+``python train.py`` in a subprocess (exit status 2, one line on stderr, no run directory).
+A second test holds the other side: every shipped config passes, and every numeric
+setting in ``conf/`` has a value rule.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from empower_rl import checkpoint
+from empower_rl.config import ConfigError, group_options, preflight, rule_for, settings, validate
+
+from .conftest import CONF, ROOT
+
+NO_CUDA = pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")
+SAC, HER = "algorithm=sac", ("algorithm=ddpg_her", "env=fetch_pick_place", "reward=none")
+
+# (overrides, text the one line must contain, through the CLI too); {saved} is a run
+# directory whose checkpoint was trained with the defaults (ppo, empowerment_icm, fetch_box)
+TABLE = [
+    # an unknown option of each group
+    (["env=fetch_bx"], "env=fetch_bx: no such env; choose one of", True),
+    (["algorithm=dqn"], "algorithm=dqn: no such algorithm; choose one of", False),
+    (["reward=curiosity"], "reward=curiosity: no such reward; choose one of", False),
+    (["bound=mine"], "bound=mine: no such bound; choose one of", False),
+    (["logger=mlflow"], "logger=mlflow: no such logger; choose one of", False),
+    (["collector=fast"], "collector=fast: no such collector; choose one of", False),
+    (["experiment=figure9"], "experiment=figure9: no such experiment; choose one of", False),
+    # unknown settings
+    (["algorithm.lrr=1e-3"], "algorithm.lrr: no such setting; algorithm accepts hidden, lr,", True),
+    (["+algorithm.lrr=1e-3"], "algorithm.lrr: not a setting of algorithm=ppo, which accepts", False),
+    (["reward=icm", "+reward.components.icm.hiden=[64]"], "reward.components.icm.hiden: not a setting of ICMReward", False),
+    (["+sed=3"], "sed: not a setting; the top-level settings are", False),
+    (["logger.backends=[mlflow]"], "logger.backends: no backend mlflow; choose from wandb, tensorboard", False),
+    (["algorithm.scale=gaussian"], "algorithm.scale=gaussian: choose one of state, param", False),
+    (["bound.activation=sigmoid"], "bound.activation=sigmoid: choose one of relu, elu, tanh, silu", False),
+    (["seed=[1"], "seed=[1: not an override Hydra parses", False),
+    # budgets and rates
+    (["collector.total_frames=0"], "collector.total_frames=0: must be a positive integer", False),
+    (["collector.num_envs=0"], "collector.num_envs=0: must be a positive integer", False),
+    (["algorithm.lr=-1e-4"], "algorithm.lr=-0.0001: must be a number > 0", True),
+    (["algorithm.lr=abc"], "algorithm.lr=abc: must be a number > 0", False),
+    ([SAC, "algorithm.lr=0"], "algorithm.lr=0: must be a number > 0", False),
+    ([*HER, "algorithm.lr=-1"], "algorithm.lr=-1: must be a number > 0", False),
+    (["reward=icm", "reward.components.icm.lr=0"], "reward.components.icm.lr=0: must be a number > 0", False),
+    ([SAC, "algorithm.batch_size=0"], "algorithm.batch_size=0: must be a positive integer", False),
+    ([*HER, "algorithm.batch_size=-256"], "algorithm.batch_size=-256: must be a positive integer", False),
+    (["algorithm.epochs=0"], "algorithm.epochs=0: must be a positive integer", False),
+    (["algorithm.minibatch_size=-5"], "algorithm.minibatch_size=-5: must be a positive integer", False),
+    (["algorithm.hidden=[64,0]"], "algorithm.hidden=[64, 0]: must be a list of positive integers", False),
+    (["checkpoint_every_frames=0"], "checkpoint_every_frames=0: must be a positive integer or null", False),
+    (["evaluation.episodes=0"], "evaluation.episodes=0: must be a positive integer", False),
+    (["seed=-1"], "seed=-1: must be an integer >= 0", False),
+    # ranges
+    (["algorithm.gamma=1.5"], "algorithm.gamma=1.5: must be a number in (0, 1]", True),
+    (["algorithm.gamma=0"], "algorithm.gamma=0: must be a number in (0, 1]", False),
+    ([*HER, "algorithm.gamma=1.01"], "algorithm.gamma=1.01: must be a number in (0, 1]", False),
+    (["algorithm.lmbda=1.2"], "algorithm.lmbda=1.2: must be a number in [0, 1]", False),
+    (["algorithm.clip_epsilon=0"], "algorithm.clip_epsilon=0: must be a number in (0, 1)", False),
+    ([SAC, "algorithm.tau=2"], "algorithm.tau=2: must be a number in (0, 1]", False),
+    (["reward.beta=-0.01"], "reward.beta=-0.01: must be a number >= 0", False),
+    # the collector's arithmetic
+    (["collector.frames_per_batch=3001"], "collector.frames_per_batch=3001: must be a multiple of collector.num_envs=60", False),
+    (["collector.num_envs=5"], "collector.num_envs=5: must be divisible by collector.num_workers=2", False),
+    (["collector.total_frames=100"], "collector.total_frames=100: must be at least collector.frames_per_batch=3000", False),
+    # a sweep: every job is checked before Hydra writes the sweep directory
+    (["-m", "seed=0,1", "algorithm.gamma=2"], "algorithm.gamma=2: must be a number in (0, 1]", False),
+    # the machine
+    pytest.param(["device=cuda"], "device=cuda: CUDA is not available on this machine", True, marks=NO_CUDA),
+    (["device=gpu"], "device=gpu: not a torch device; choose cpu, cuda or cuda:<index>", False),
+    # resume
+    (["resume=/no/such/run"], "resume=/no/such/run: no such checkpoint", False),
+    (["resume={saved}", "env=fetch_sphere"], "env.task EmpowerRL/FetchBox-v0 (now EmpowerRL/FetchSphere-v0)", True),
+    (["resume={saved}", "reward=icm"], "another reward icm, empowerment (now icm)", False),
+    (["resume={saved}", SAC], "another algorithm empower_rl.algorithms.ppo.PPO (now empower_rl.algorithms.sac.SAC)", False),
+    (["resume={saved}", "bound=vlb"], "another bound empower_rl.bounds.JSDBound (now empower_rl.bounds.VLBBound)", False),
+]
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory) -> Path:
+    """A run directory whose checkpoint holds the config of a run with the defaults."""
+    run_dir = tmp_path_factory.mktemp("saved")
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("config")
+    checkpoint.save(run_dir, {"frames": 0, "config": OmegaConf.to_container(cfg, resolve=True)})
+    return run_dir
+
+
+def train(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(ROOT / "train.py"), *args], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize("overrides,message,cli", TABLE, ids=lambda x: " ".join(x) if isinstance(x, list) else None)
+def test_bad_config_gets_one_line_naming_the_key_and_writes_nothing(overrides, message, cli, saved, tmp_path):
+    run_dir, sweep_dir = tmp_path / "run", tmp_path / "sweep"
+    argv = [o.format(saved=saved) for o in overrides] + [f"hydra.run.dir={run_dir}", f"hydra.sweep.dir={sweep_dir}"]
+    with pytest.raises(ConfigError) as err:
+        preflight(argv)
+    assert message in str(err.value) and "\n" not in str(err.value), str(err.value)
+    if cli:
+        result = train(*argv)
+        assert result.returncode == 2, result.stderr[-2000:]
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], result.stderr
+    assert not run_dir.exists() and not sweep_dir.exists()
+
+
+def shipped_configs() -> list[list[str]]:
+    """One config per option of each group, with the pairing it needs to run."""
+    pairs = {"algorithm=ddpg_her": ["env=fetch_pick_place", "reward=none"],
+             "experiment=smoke_offpolicy": ["algorithm=sac"]}
+    groups = sorted(p.name for p in CONF.iterdir() if p.is_dir())
+    return [[f"{g}={o}", *pairs.get(f"{g}={o}", [])] for g in groups for o in group_options(g)]
+
+
+def test_shipped_configs_pass_and_every_numeric_setting_has_a_rule(saved):
+    """The refusals refuse nothing the project ships; and a new numeric knob in conf/ gets a
+    rule in config.RULES (or this test names it), so its values are checked too."""
+    unruled = set()
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        for overrides in shipped_configs():
+            cfg = compose("config", overrides=overrides, return_hydra_config=True)
+            validate(cfg)
+            for key, value in settings(cfg):
+                numeric = isinstance(value, (int, float)) or (
+                    isinstance(value, list) and value and all(isinstance(v, (int, float)) for v in value))
+                if numeric and rule_for(key) is None:
+                    unruled.add(key)
+        validate(compose("config", overrides=[f"resume={saved}"], return_hydra_config=True))  # same kind
+        validate(compose("config", overrides=["resume=auto"], return_hydra_config=True))  # not a path
+    assert not unruled, f"settings without a value rule in config.RULES: {sorted(unruled)}"
