@@ -33,7 +33,9 @@ def check_finite(values: TensorDictBase | Mapping[str, object], *, where: str, f
     starts with ``prefix``) that holds a NaN or inf.
 
     ``where`` says what ``values`` is (``"collected batch"``, ``"losses"``); ``frames`` is
-    the run's frame count the values belong to (the step their metrics are logged at).
+    the run's frame counter when they were met: the frames trained on before this batch,
+    as the rewards' errors and the algorithms count them (the last good checkpoint is at
+    or before it).
     """
     if isinstance(values, TensorDictBase):
         items = values.items(include_nested=True, leaves_only=True)

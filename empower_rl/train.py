@@ -106,11 +106,11 @@ def update(batch: TensorDictBase, reward, algorithm, *, frames: int) -> tuple[Te
     """
     # non-finite values stop the run where they first appear (guards.py), before a reward
     # or a loss reads them and before a NaN weight is ever checkpointed
-    check_finite(batch, where="collected batch", frames=frames + batch.numel())
+    check_finite(batch, where="collected batch", frames=frames)
     batch = reward.apply(batch, frames=frames)
     metrics = {} if getattr(algorithm, "replay", False) else reward.update(batch, frames=frames)
     metrics.update(algorithm.update(batch, reward=reward, frames=frames))
-    check_finite(metrics, where="losses", frames=frames + batch.numel(), prefix="loss/")
+    check_finite(metrics, where="losses", frames=frames, prefix="loss/")
     return batch, metrics
 
 
