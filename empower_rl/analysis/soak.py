@@ -1,0 +1,230 @@
+"""Soak benchmark: does a long training run's memory grow? The resident memory of the whole
+process tree (trainer, collector workers, their helpers), sampled while it trains.
+
+A leak of a few MiB per batch is invisible in a 2-minute test and kills a 3-day run; the
+slope over time is the number that tells them apart. It is fitted by least squares over the
+second half of the samples taken since the run logged its first batch, so start-up (imports,
+worker spawns) and warm-up (buffers filling, lazy allocations) do not count as growth.
+
+    python -m empower_rl.analysis.soak --minutes 30 -- experiment=smoke reward=icm
+    python -m empower_rl.analysis.soak --minutes 30 --root soak/ -- algorithm=sac env=fetch_sphere
+
+Everything after ``--`` goes to ``train.py``. The run gets its own directory
+(``<root>/run``; ``--root`` defaults to a temporary directory, removed afterwards), lasts
+the whole soak (``collector.total_frames`` is raised unless given) and is stopped with
+SIGINT at the end, the way Ctrl-C stops it (it saves a checkpoint). With ``--root`` the
+samples are also written to ``<root>/soak.csv`` and the run's output to ``<root>/train.out``.
+
+RSS is summed over the processes, so pages they share (torch's libraries, shared-memory
+weights) count once per process: the level overstates the memory in use, the slope does not.
+Uses psutil when it is installed, else reads ``/proc`` (Linux).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+TRAIN_PY = Path(__file__).resolve().parents[2] / "train.py"
+MIB = 2**20
+LONG_RUN = "collector.total_frames=1000000000"  # outlasts any soak
+
+
+@dataclass
+class Sample:
+    seconds: float
+    frames: int | None
+    processes: int
+    rss_mib: float
+
+
+def tree_rss(pid: int) -> tuple[int, int]:
+    """(bytes resident, number of processes) of ``pid`` and all its descendants."""
+    try:
+        import psutil
+    except ImportError:
+        return _proc_tree_rss(pid)
+    try:
+        root = psutil.Process(pid)
+        procs = [root, *root.children(recursive=True)]
+    except psutil.NoSuchProcess:
+        return 0, 0
+    total = 0
+    for proc in procs:
+        try:
+            total += proc.memory_info().rss
+        except psutil.NoSuchProcess:  # exited between the listing and the read
+            continue
+    return total, len(procs)
+
+
+def _proc_tree_rss(pid: int) -> tuple[int, int]:
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            stat = Path(f"/proc/{entry}/stat").read_text()
+        except OSError:
+            continue
+        ppid = int(stat.rsplit(")", 1)[1].split()[1])  # the command name may hold spaces and ")"
+        children.setdefault(ppid, []).append(int(entry))
+    page = os.sysconf("SC_PAGE_SIZE")
+    total, count, todo = 0, 0, [pid]
+    while todo:
+        current = todo.pop()
+        try:
+            total += int(Path(f"/proc/{current}/statm").read_text().split()[1]) * page
+        except (OSError, IndexError, ValueError):
+            continue  # exited meanwhile
+        count += 1
+        todo.extend(children.get(current, []))
+    return total, count
+
+
+def frames_done(run_dir: Path) -> int | None:
+    """The frame count the run last logged (its ``perf/frames_per_s`` CSV), if any yet."""
+    path = run_dir / "csv" / "scalars" / "perf" / "frames_per_s.csv"
+    try:
+        rows = path.read_text().split()
+    except OSError:
+        return None
+    return int(rows[-1].split(",")[0]) if rows else None
+
+
+def fit_window(samples: list[Sample]) -> list[Sample]:
+    """The samples the slope is fitted on: the second half of those taken since the run
+    logged its first batch (all of them when it has not yet): start-up and warm-up left out."""
+    training = [s for s in samples if s.frames is not None] or samples
+    return training[len(training) // 2:]
+
+
+def slope_mib_per_hour(samples: list[Sample]) -> float | None:
+    """Least-squares slope of RSS over time on :func:`fit_window` (None: under 3 samples)."""
+    window = fit_window(samples)
+    if len(window) < 3:
+        return None
+    n = len(window)
+    mean_t = sum(s.seconds for s in window) / n
+    mean_m = sum(s.rss_mib for s in window) / n
+    var = sum((s.seconds - mean_t) ** 2 for s in window)
+    cov = sum((s.seconds - mean_t) * (s.rss_mib - mean_m) for s in window)
+    return cov / var * 3600 if var else None
+
+
+def train_command(overrides: list[str], run_dir: Path) -> list[str]:
+    """``python train.py`` with ``overrides``; a run dir, a long budget and no progress bar
+    unless the overrides set them."""
+    keys = {o.split("=", 1)[0].lstrip("+~") for o in overrides}
+    extra = [f"hydra.run.dir={run_dir}"] if "hydra.run.dir" not in keys else []
+    extra += [LONG_RUN] if "collector.total_frames" not in keys else []
+    extra += ["progress=false"] if "progress" not in keys else []
+    return [sys.executable, str(TRAIN_PY), *overrides, *extra]
+
+
+def stop(proc: subprocess.Popen, *, grace_s: float = 120.0) -> int:
+    """SIGINT (the run saves its checkpoint and shuts its workers down), then SIGTERM and
+    SIGKILL to its process group if it does not exit within ``grace_s``."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            return proc.wait(timeout=grace_s)
+        except subprocess.TimeoutExpired:
+            for sig in (signal.SIGTERM, signal.SIGKILL):
+                os.killpg(proc.pid, sig)
+                try:
+                    return proc.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    continue
+    return proc.wait()
+
+
+def table(samples: list[Sample], rows: int = 24) -> str:
+    """At most ``rows`` samples, evenly spaced, the last one included."""
+    step = max(1, -(-len(samples) // rows))
+    shown = samples[::step] + ([samples[-1]] if (len(samples) - 1) % step else [])
+    lines = [f"{'time_s':>8} {'frames':>10} {'procs':>6} {'rss_mib':>9}"]
+    for s in shown:
+        frames = "-" if s.frames is None else str(s.frames)
+        lines.append(f"{s.seconds:8.0f} {frames:>10} {s.processes:6d} {s.rss_mib:9.1f}")
+    return "\n".join(lines)
+
+
+def soak(overrides: list[str], *, minutes: float, every: float, root: Path) -> tuple[list[Sample], int]:
+    """Run ``train.py`` for ``minutes``, sampling the tree's RSS every ``every`` seconds;
+    return the samples and the run's exit status (130: stopped by the soak)."""
+    run_dir = root / "run"
+    samples: list[Sample] = []
+    with open(root / "train.out", "w") as out:
+        proc = subprocess.Popen(train_command(overrides, run_dir), stdout=out, stderr=subprocess.STDOUT,
+                                start_new_session=True)  # Ctrl-C here reaches the soak, not the run
+        start = time.monotonic()
+        try:
+            while (elapsed := time.monotonic() - start) < minutes * 60 and proc.poll() is None:
+                rss, count = tree_rss(proc.pid)
+                if count:
+                    samples.append(Sample(elapsed, frames_done(run_dir), count, rss / MIB))
+                    frames = samples[-1].frames
+                    print(f"\rsoak: {elapsed:6.0f}/{minutes * 60:.0f} s  rss {rss / MIB:8.1f} MiB  "
+                          f"{count} processes  frame {'-' if frames is None else frames}   ",
+                          end="", file=sys.stderr, flush=True)
+                time.sleep(max(0.0, every - (time.monotonic() - start - elapsed)))
+        except KeyboardInterrupt:
+            print("\nsoak: interrupted; stopping the run", file=sys.stderr)
+        finally:
+            status = stop(proc)
+            print(file=sys.stderr)
+    return samples, status
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ours, overrides = (argv[: argv.index("--")], argv[argv.index("--") + 1:]) if "--" in argv else (argv, [])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--minutes", type=float, required=True, help="how long the run trains")
+    parser.add_argument("--every", type=float, default=5.0, help="seconds between samples (default 5)")
+    parser.add_argument("--root", type=Path, default=None,
+                        help="directory for the run, its output and soak.csv (default: a temporary one, removed)")
+    args = parser.parse_args(ours)
+    if not TRAIN_PY.is_file():
+        parser.error(f"no train.py at {TRAIN_PY}: run the soak from a checkout of the repository")
+    root = args.root or Path(tempfile.mkdtemp(prefix="soak-"))
+    root.mkdir(parents=True, exist_ok=True)
+    print(f"soak: {args.minutes:g} min of train.py {' '.join(overrides)}, RSS of the process tree every "
+          f"{args.every:g} s, run dir {root / 'run'}")
+    try:
+        samples, status = soak(overrides, minutes=args.minutes, every=args.every, root=root)
+        if not samples:
+            print("soak: no samples (the run ended at once); its output:\n" + (root / "train.out").read_text()[-3000:])
+            return 1
+        print(table(samples))
+        slope = slope_mib_per_hour(samples)
+        window = fit_window(samples)
+        print(f"slope: {'n/a' if slope is None else f'{slope:+.1f}'} MiB/hour (least squares over the second "
+              f"half of the samples since the first batch: {len(window)} samples, "
+              f"{window[0].seconds:.0f}-{window[-1].seconds:.0f} s)")
+        last = next((s.frames for s in reversed(samples) if s.frames is not None), None)
+        print(f"run: exit status {status} after frame {last if last is not None else '-'}"
+              + (" (stopped by the soak)" if status == 130 else " (it ended before the soak did)"))
+        if status not in (0, 130):
+            print("run output, last lines:\n" + "\n".join((root / "train.out").read_text().splitlines()[-10:]))
+        if args.root:
+            (root / "soak.csv").write_text("seconds,frames,processes,rss_mib\n" + "".join(
+                f"{s.seconds:.1f},{'' if s.frames is None else s.frames},{s.processes},{s.rss_mib:.1f}\n"
+                for s in samples))
+        return 0
+    finally:
+        if args.root is None:
+            shutil.rmtree(root, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
