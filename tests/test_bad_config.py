@@ -142,3 +142,11 @@ def test_shipped_configs_pass_and_every_numeric_setting_has_a_rule(saved):
         validate(compose("config", overrides=[f"resume={saved}"], return_hydra_config=True))  # same kind
         validate(compose("config", overrides=["resume=auto"], return_hydra_config=True))  # not a path
     assert not unruled, f"settings without a value rule in config.RULES: {sorted(unruled)}"
+
+
+def test_docs_list_every_value_rule():
+    """docs/bad_input.md is where a user reads what a key accepts: every pattern is in it."""
+    from empower_rl.config import RULES
+
+    doc = (ROOT / "docs" / "bad_input.md").read_text()
+    assert not [p for p, _ in RULES if f"`{p}`" not in doc]
