@@ -27,6 +27,8 @@ from torchrl.envs import (
 )
 from torchrl.envs.gym_like import default_info_dict_reader
 
+from empower_rl.guards import FiniteSteps
+
 # info entries whose dtype is not float32 (everything else is read as a float32 scalar)
 _INFO_DTYPES = {"grasp": torch.bool, "contact": torch.bool}
 
@@ -79,7 +81,8 @@ def make_env(
             shape=(num_envs,),
         )
         base.set_info_dict_reader(default_info_dict_reader(info_keys, spec=spec))
-    env = TransformedEnv(base, Compose(DoubleToFloat(), StepCounter(), RewardSum()))
+    # FiniteSteps first: a NaN from the simulator stops the run at the step it appears (guards.py)
+    env = TransformedEnv(base, Compose(FiniteSteps(env_cfg["task"]), DoubleToFloat(), StepCounter(), RewardSum()))
     if seed is not None:
         env.set_seed(seed)
     return env

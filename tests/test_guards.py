@@ -13,7 +13,7 @@ from empower_rl import checkpoint
 from empower_rl.guards import EXIT_STATUS, NonFiniteError, check_finite
 from empower_rl.rewards import RewardError
 
-from .conftest import ROOT
+from .conftest import ROOT, TINY
 from .nan_env import TASK_ID
 
 
@@ -53,21 +53,53 @@ def test_a_reward_error_is_a_non_finite_error():
     assert issubclass(RewardError, NonFiniteError)
 
 
+def test_a_nan_in_a_collected_batch_stops_the_update_before_any_reward_reads_it(make_cfg):
+    """``train.update`` (what ``run`` calls on each batch) checks the batch first: a NaN
+    action, which the env never returns, is named with the run's frame counter."""
+    from empower_rl.envs import make_env
+    from empower_rl.train import build_pieces, update
+
+    env_cfg, reward, algorithm = build_pieces(make_cfg(*TINY, "reward=icm"))
+    env = make_env(env_cfg, num_envs=2, seed=0)
+    try:
+        with torch.no_grad():  # as a collector steps it
+            td = env.rollout(5, algorithm.policy)
+    finally:
+        env.close(raise_if_closed=False)
+    update(td.clone(), reward, algorithm, frames=0)  # a clean batch trains
+    td["action"][1, 3, 0] = float("nan")
+    with pytest.raises(NonFiniteError, match=r"^non-finite value in action at frame 1234 \(collected batch: 1 NaN"):
+        update(td, reward, algorithm, frames=1234)
+
+
+def test_an_env_returning_nan_is_stopped_at_that_step():
+    """The env's own guard (the first transform of make_env) fires on the step it appears,
+    before the policy reads it: on the 3rd step of 2 envs, frame 6 of that env copy."""
+    import tests.nan_env  # noqa: F401  (registers the task)
+    from empower_rl.envs import make_env
+
+    env = make_env({"task": TASK_ID, "kwargs": {"nan_at_step": 3, "nan_key": "object_state"}}, num_envs=2)
+    try:
+        with pytest.raises(NonFiniteError, match=r"non-finite value in \('next', 'object_state'\) at frame 6 \(returned"):
+            env.rollout(10)
+    finally:
+        env.close(raise_if_closed=False)
+
+
 @pytest.mark.slow
 def test_a_nan_observation_stops_the_run_naming_key_and_frame_and_keeps_the_last_checkpoint(tmp_path):
-    """The test-only task (tests/nan_env.py) writes NaN into ``observation`` at its 100th
-    step, the last of the second 50-frame-per-env batch: the guard names it at frame 100
-    (the frames trained before that batch), before the ICM reward reads it, and the
-    checkpoint of frame 100 is the last one."""
+    """The test-only task (tests/nan_env.py) writes NaN into ``observation`` at its 80th step,
+    mid-episode in the second 50-step batch: the run stops at that step with one line (exit
+    status 3) and the checkpoint of frame 100 stays the last one."""
     run_dir = tmp_path / "run"
     result = subprocess.run(
         [sys.executable, str(ROOT / "train.py"), "logger=csv", "progress=false", "reward=icm",
          "collector.num_envs=2", "collector.num_workers=1", "collector.frames_per_batch=100",
          "collector.total_frames=400", "algorithm.epochs=1", "algorithm.minibatch_size=50",
          "checkpoint_every_frames=100", "evaluation.every_frames=null",
-         f"env.task=tests.nan_env:{TASK_ID}", "+env.kwargs.nan_at_step=100", f"hydra.run.dir={run_dir}"],
+         f"env.task=tests.nan_env:{TASK_ID}", "+env.kwargs.nan_at_step=80", f"hydra.run.dir={run_dir}"],
         cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert result.returncode == EXIT_STATUS, result.stderr[-2000:]
     last = result.stderr.strip().splitlines()[-1]
-    assert last.startswith("error: non-finite value in ('next', 'observation') at frame 100 (collected batch"), last
+    assert last.startswith("error: non-finite value in ('next', 'observation') at frame 160 (returned by "), last
     assert checkpoint.load(run_dir)["frames"] == 100
