@@ -23,7 +23,7 @@ def fail(err: Exception, status: int = 2) -> None:
 @hydra.main(version_base="1.3", config_path="conf", config_name="config")
 def main(cfg: DictConfig) -> None:
     from empower_rl.guards import EXIT_STATUS, NonFiniteError
-    from empower_rl.train import Interrupted, run
+    from empower_rl.train import Interrupted, WorkerDied, run
 
     try:
         run(cfg)
@@ -31,6 +31,8 @@ def main(cfg: DictConfig) -> None:
         fail(err)
     except NonFiniteError as err:  # a reward's too (RewardError); run shut the collector down
         fail(err, EXIT_STATUS)
+    except WorkerDied as err:
+        fail(err, 1)
     except Interrupted as err:
         print(f"\n{err}", file=sys.stderr)
         sys.exit(130)

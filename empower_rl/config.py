@@ -19,6 +19,9 @@ from omegaconf.errors import OmegaConfBaseException
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 
+LOGGER_MODES = ("offline", "online", "disabled")  # W&B's modes (logger.mode)
+
+
 class ConfigError(ValueError):
     """Bad input: the message names the offending key and the accepted values."""
 
@@ -90,6 +93,7 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("env.max_episode_steps", POSITIVE_INT),
     ("seed", NON_NEGATIVE_INT),
     ("checkpoint_every_frames", POSITIVE_INT.or_null()),
+    ("checkpoint_every_minutes", Rule("a positive number of minutes", POSITIVE.accepts).or_null()),
     ("evaluation.every_frames", POSITIVE_INT.or_null()),
     ("evaluation.episodes", POSITIVE_INT),
     ("reward.*.minibatch_size", POSITIVE_INT.or_null()),  # null: the whole batch at once
@@ -232,13 +236,19 @@ def run_kind(config: dict) -> dict[str, Any]:
     return kind
 
 
-def check_resume(cfg: DictConfig) -> None:
-    """``resume=`` names a checkpoint, of a run of the same env, algorithm and reward."""
+def check_resume(cfg: DictConfig, run_dir: str | Path | None = None) -> None:
+    """``resume=`` names a checkpoint, of a run of the same env, algorithm and reward.
+    ``resume=auto`` is checked against ``run_dir``'s own checkpoint when one is there (a
+    sweep re-run with other params would otherwise continue job ``n`` from another
+    method's weights); without ``run_dir`` it is not a path and nothing is checked."""
     from empower_rl import checkpoint
 
-    if cfg.resume is None or cfg.resume == RESUME_AUTO:
+    resume = cfg.resume
+    if resume == RESUME_AUTO:
+        resume = run_dir if run_dir is not None and checkpoint.existing(run_dir) is not None else None
+    if resume is None:
         return
-    state = checkpoint.load(cfg.resume)  # a ConfigError naming resume= when there is none
+    state = checkpoint.load(resume)  # a ConfigError naming resume= when there is none
     saved = state.get("config") if isinstance(state, dict) else None
     if not isinstance(saved, dict):
         return  # written before checkpoints kept their config: nothing to compare
@@ -246,8 +256,9 @@ def check_resume(cfg: DictConfig) -> None:
     there, here = run_kind(saved), run_kind(here)
     differ = [f"{k} {there.get(k)} (now {here.get(k)})" for k in {**there, **here} if there.get(k) != here.get(k)]
     if differ:
-        raise ConfigError(f"resume={cfg.resume}: the checkpoint is of a run with another " + "; ".join(differ)
-                          + "; resume with the settings it was trained with, or start a fresh run")
+        raise ConfigError(f"resume={cfg.resume}: the checkpoint in {resume} is of a run with another "
+                          + "; ".join(differ) + "; resume with the settings it was trained with, or start "
+                          "a fresh run (another hydra.run.dir)")
 
 
 def validate(cfg: DictConfig) -> None:
@@ -276,6 +287,9 @@ def validate(cfg: DictConfig) -> None:
     if unknown:
         raise ConfigError(f"logger.backends: no backend {unknown[0]}; choose from {', '.join(LOGGER_BACKENDS)} "
                           "(CSV is always written)")
+    mode = OmegaConf.select(cfg, "logger.mode")
+    if mode is not None and mode not in LOGGER_MODES:
+        raise ConfigError(f"logger.mode={mode}: choose one of {', '.join(LOGGER_MODES)} (WANDB_MODE wins when set)")
     check_device(cfg.device)
     check_resume(cfg)
 
@@ -365,30 +379,41 @@ def _choice(cfg: DictConfig, group: str) -> str | None:
 
 
 def check_run_dir(run_dir: str | Path, resume: str | None) -> None:
-    """Refuse to start a fresh run in a directory that already holds one."""
+    """With ``resume=null``, refuse to start a fresh run in a directory that already holds
+    one (``resume=auto``, the default, continues it instead)."""
     from empower_rl import checkpoint
 
     last = checkpoint.existing(run_dir)
     if last is not None and resume is None:
         raise ConfigError(
-            f"hydra.run.dir={run_dir}: already holds a run ({last}); pass resume={run_dir} "
-            "to continue it, or choose another hydra.run.dir"
+            f"hydra.run.dir={run_dir}: already holds a run ({last}) and resume=null; pass resume=auto "
+            f"(or resume={run_dir}) to continue it, or choose another hydra.run.dir"
         )
 
 
 def check_sweep_dir(job: DictConfig, num: int) -> None:
-    """Refuse a sweep whose job ``num`` would start over a run already in its directory
-    (a figure swept twice into one ``hydra.sweep.dir``); only the default subdir is known."""
+    """With ``resume=null``, refuse a sweep whose job ``num`` would start over a run already
+    in its directory (with ``resume=auto``, the default, a re-run of the same sweep into the
+    same ``hydra.sweep.dir`` continues unfinished jobs and skips finished ones); only the
+    default subdir is known."""
     from empower_rl import checkpoint
 
-    if OmegaConf.to_container(job.hydra.sweep, resolve=False)["subdir"] != "${hydra.job.num}":
+    job_dir = sweep_job_dir(job, num)
+    if job.get("resume") is not None or job_dir is None:
         return
-    last = checkpoint.existing(Path(job.hydra.sweep.dir) / str(num))
+    last = checkpoint.existing(job_dir)
     if last is not None:
         raise ConfigError(
             f"hydra.sweep.dir={job.hydra.sweep.dir}: job {num} already holds a run ({last}); "
-            "choose another hydra.sweep.dir, or resume that job alone with resume=<its dir>"
+            "pass resume=auto to continue the sweep's jobs, or choose another hydra.sweep.dir"
         )
+
+
+def sweep_job_dir(job: DictConfig, num: int) -> Path | None:
+    """Where job ``num`` of a sweep writes, when the subdir is the default job number."""
+    if OmegaConf.to_container(job.hydra.sweep, resolve=False)["subdir"] != "${hydra.job.num}":
+        return None
+    return Path(job.hydra.sweep.dir) / str(num)
 
 
 def sweep_jobs(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> list[DictConfig]:
@@ -501,6 +526,8 @@ def _preflight(args, overrides: list[str], conf_dir: Path) -> None:
         for num, job in enumerate(sweep_jobs(overrides, conf_dir)):
             validate(job)
             check_sweep_dir(job, num)
+            if job.resume == RESUME_AUTO and (job_dir := sweep_job_dir(job, num)) is not None:
+                check_resume(job, job_dir)
         return
     with initialize_config_dir(str(conf_dir), version_base="1.3"):
         cfg = compose("config", overrides=overrides, return_hydra_config=True)
@@ -511,3 +538,5 @@ def _preflight(args, overrides: list[str], conf_dir: Path) -> None:
         return
     if run_dir:
         check_run_dir(run_dir, cfg.resume)
+        if cfg.resume == RESUME_AUTO:  # the run already in run_dir (an explicit path was checked above)
+            check_resume(cfg, run_dir)

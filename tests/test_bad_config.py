@@ -118,6 +118,22 @@ def test_bad_config_gets_one_line_naming_the_key_and_writes_nothing(overrides, m
     assert not run_dir.exists() and not sweep_dir.exists()
 
 
+def test_resume_auto_over_a_run_of_another_kind_is_refused(saved, tmp_path):
+    """``resume=auto`` (the default) continues the run already in the directory: a run of
+    another env there is named, for one run and for a re-run sweep's job, nothing written."""
+    before = sorted(p.relative_to(saved) for p in saved.rglob("*"))
+    with pytest.raises(ConfigError, match=r"^resume=auto: the checkpoint in .* another env.name fetch_box \(now fetch_sphere\)"):
+        preflight(["env=fetch_sphere", f"hydra.run.dir={saved}"])
+    preflight([f"hydra.run.dir={saved}"])  # the same kind: it continues
+    sweep = tmp_path / "sweep"
+    (sweep / "1").mkdir(parents=True)
+    (sweep / "1" / "checkpoints").symlink_to(saved / "checkpoints")  # job 1 of an earlier sweep
+    with pytest.raises(ConfigError, match=r"^resume=auto: the checkpoint in .*/sweep/1 is of a run with another reward"):
+        preflight(["-m", "seed=0,1", "reward=icm", f"hydra.sweep.dir={sweep}"])
+    assert sorted(p.relative_to(saved) for p in saved.rglob("*")) == before
+    assert sorted(p.name for p in sweep.rglob("*")) == ["1", "checkpoints"]
+
+
 def shipped_configs() -> list[list[str]]:
     """One config per option of each group, with the pairing it needs to run."""
     pairs = {"algorithm=ddpg_her": ["env=fetch_pick_place", "reward=none"],
