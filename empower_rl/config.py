@@ -256,7 +256,8 @@ def check_resume(cfg: DictConfig, run_dir: str | Path | None = None) -> None:
     there, here = run_kind(saved), run_kind(here)
     differ = [f"{k} {there.get(k)} (now {here.get(k)})" for k in {**there, **here} if there.get(k) != here.get(k)]
     if differ:
-        raise ConfigError(f"resume={cfg.resume}: the checkpoint in {resume} is of a run with another "
+        where = f" in {resume}" if cfg.resume == RESUME_AUTO else ""
+        raise ConfigError(f"resume={cfg.resume}: the checkpoint{where} is of a run with another "
                           + "; ".join(differ) + "; resume with the settings it was trained with, or start "
                           "a fresh run (another hydra.run.dir)")
 
