@@ -425,6 +425,7 @@ def sweep_jobs(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> list[Dict
     from hydra import initialize_config_dir
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.global_hydra import GlobalHydra
+    from hydra.errors import HydraException
     from hydra.types import RunMode
 
     with initialize_config_dir(str(conf_dir), version_base="1.3"):
@@ -432,7 +433,18 @@ def sweep_jobs(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> list[Dict
         master = loader.load_configuration("config", list(overrides), run_mode=RunMode.MULTIRUN)
         if master.hydra.sweeper._target_ != f"{BasicSweeper.__module__}.{BasicSweeper.__name__}":
             return []
-        return [loader.load_sweep_config(master, job) for job in _split_sweep(loader, master)]
+        jobs, failed = [], None
+        for num, job in enumerate(_split_sweep(loader, master)):
+            try:
+                jobs.append(loader.load_sweep_config(master, job))
+            except HydraException as err:
+                failed = num, job, err
+                break
+    if failed is None:
+        return jobs
+    num, job, err = failed  # named with the job's own config (composed afresh), not the master's
+    raise ConfigError(f"{hydra_error(err, job, conf_dir)} (sweep job {num}: "
+                      f"{' '.join(o for o in job if not o.startswith('hydra.'))})") from err
 
 
 def sweep_overrides(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> list[list[str]]:
@@ -484,13 +496,17 @@ def hydra_error(err: Exception, overrides: Sequence[str], conf_dir: Path = CONF_
         return ConfigError(first)
     key = match.group(1)
     parent, _, name = key.rpartition(".")
-    rest = [o for o in overrides if not o.lstrip("~+").startswith(f"{key}=")]
+    # the config without the refused key (and without sweeps, which compose() cannot take)
+    rest = [o for o in overrides if not o.lstrip("~+").startswith(f"{key}=")
+            and not parser.parse_overrides([o])[0].is_sweep_override()]
     try:
         with initialize_config_dir(str(conf_dir), version_base="1.3"):
             cfg = compose("config", overrides=rest)
     except HydraException:
         return ConfigError(f"{key}: no such setting ({first})")
     node = OmegaConf.select(cfg, parent) if parent else cfg
+    if isinstance(node, DictConfig) and name in node:  # not the config Hydra refused it in
+        return ConfigError(f"{key}: no such setting ({first})")
     while parent and not isinstance(node, DictConfig):  # the nearest node that exists
         parent = parent.rpartition(".")[0]
         node = OmegaConf.select(cfg, parent) if parent else cfg

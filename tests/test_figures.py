@@ -84,7 +84,8 @@ def test_a_budget_below_one_batch_is_refused_before_anything_is_written(tmp_path
 
 def test_a_sweep_override_that_one_of_its_algorithms_lacks_is_refused_before_the_sweep_starts(tmp_path):
     """fig4 with PPO's epochs: its sac jobs cannot take it; refused before the ppo jobs run."""
-    with pytest.raises(ConfigError, match=r"^Could not override 'algorithm\.epochs'"):
+    with pytest.raises(ConfigError, match=r"^algorithm\.epochs: no such setting; algorithm accepts hidden, lr, gamma, "
+                                          r"tau, .* \(sweep job \d+: algorithm=sac "):
         preflight(["-m", "experiment=fig4_offpolicy", "algorithm.epochs=3", f"hydra.sweep.dir={tmp_path / 'sweep'}"])
     assert not (tmp_path / "sweep").exists()
 
