@@ -83,6 +83,10 @@ INTERVAL = Rule("a pair [low, high] with low < high",
                 lambda v: isinstance(v, list) and len(v) == 2 and all(map(_is_number, v)) and v[0] < v[1])
 ENTROPY = Rule("auto or a finite number", lambda v: v == "auto" or _is_number(v))
 
+
+def one_of(*choices: str) -> Rule:
+    return Rule(f"one of {', '.join(choices)}", lambda v: v in choices)
+
 # The value rules, by dotted key (fnmatch: ``*`` spans dots); the first pattern that matches
 # a key decides. Keyed on the setting's name, not its group, so a new algorithm or reward
 # with an ``lr`` or a ``gamma`` is checked without a line here; tests/test_bad_config.py
@@ -131,6 +135,7 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("*.scale_init", POSITIVE),
     ("*.clip_obs", POSITIVE),
     ("*.slope", POSITIVE),
+    ("reward.adaptive.average", one_of("step", "batch")),  # rewards/mix.py AVERAGES
     ("*_coeff", NON_NEGATIVE),
     ("*.beta", NON_NEGATIVE),
     ("*.action_l2", NON_NEGATIVE),

@@ -37,6 +37,7 @@ TABLE = [
     (["logger=mlflow"], "logger=mlflow: no such logger; choose one of", False),
     (["collector=fast"], "collector=fast: no such collector; choose one of", False),
     (["experiment=figure9"], "experiment=figure9: no such experiment; choose one of", False),
+    (["reward.adaptive.average=env"], "reward.adaptive.average=env: must be one of step, batch", False),
     # unknown settings
     (["algorithm.lrr=1e-3"], "algorithm.lrr: no such setting; algorithm accepts hidden, lr,", True),
     (["+algorithm.lrr=1e-3"], "algorithm.lrr: not a setting of algorithm=ppo, which accepts", False),
