@@ -12,8 +12,8 @@ worker spawns) and warm-up (buffers filling, lazy allocations) do not count as g
 Everything after ``--`` goes to ``train.py``. The run gets its own directory
 (``<root>/run``; ``--root`` defaults to a temporary directory, removed afterwards), lasts
 the whole soak (``collector.total_frames`` is raised unless given) and is stopped with
-SIGINT at the end, the way Ctrl-C stops it (it saves a checkpoint). With ``--root`` the
-samples are also written to ``<root>/soak.csv`` and the run's output to ``<root>/train.out``.
+SIGTERM at the end, the way a scheduler stops it (it saves a checkpoint at the next
+batch). With ``--root`` the samples are also written to ``<root>/soak.csv`` and the run's output to ``<root>/train.out``.
 
 RSS is summed over the processes, so pages they share (torch's libraries, shared-memory
 weights) count once per process: the level overstates the memory in use, the slope does not.
@@ -130,15 +130,19 @@ def train_command(overrides: list[str], run_dir: Path) -> list[str]:
     return [sys.executable, str(TRAIN_PY), *overrides, *extra]
 
 
+STOPPED = 128 + signal.SIGTERM  # the run's exit status after a stop signal (train.Stopped)
+
+
 def stop(proc: subprocess.Popen, *, grace_s: float = 120.0) -> int:
-    """SIGINT (the run saves its checkpoint and shuts its workers down), then SIGTERM and
-    SIGKILL to its process group if it does not exit within ``grace_s``."""
+    """SIGTERM to the trainer (it stops at the next batch with a checkpoint and shuts its
+    workers down: empower_rl.stopping), then SIGKILL to its process group if it does not exit
+    within ``grace_s``."""
     if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(signal.SIGTERM)
         try:
             return proc.wait(timeout=grace_s)
         except subprocess.TimeoutExpired:
-            for sig in (signal.SIGTERM, signal.SIGKILL):
+            for sig in (signal.SIGKILL,):
                 os.killpg(proc.pid, sig)
                 try:
                     return proc.wait(timeout=10)
@@ -160,8 +164,9 @@ def table(samples: list[Sample], rows: int = 24) -> str:
 
 def soak(overrides: list[str], *, minutes: float, every: float, root: Path) -> tuple[list[Sample], int]:
     """Run ``train.py`` for ``minutes``, sampling the tree's RSS every ``every`` seconds;
-    return the samples and the run's exit status (130: stopped by the soak)."""
-    run_dir = root / "run"
+    return the samples and the run's exit status (143: stopped by the soak's SIGTERM)."""
+    given = [o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] == "hydra.run.dir"]
+    run_dir = Path(given[-1]).expanduser() if given else root / "run"  # an existing run continues there
     samples: list[Sample] = []
     with open(root / "train.out", "w") as out:
         proc = subprocess.Popen(train_command(overrides, run_dir), stdout=out, stderr=subprocess.STDOUT,
@@ -213,8 +218,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{window[0].seconds:.0f}-{window[-1].seconds:.0f} s)")
         last = next((s.frames for s in reversed(samples) if s.frames is not None), None)
         print(f"run: exit status {status} after frame {last if last is not None else '-'}"
-              + (" (stopped by the soak)" if status == 130 else " (it ended before the soak did)"))
-        if status not in (0, 130):
+              + (" (stopped by the soak)" if status == STOPPED else " (it ended before the soak did)"))
+        if status not in (0, STOPPED):
             print("run output, last lines:\n" + "\n".join((root / "train.out").read_text().splitlines()[-10:]))
         if args.root:
             (root / "soak.csv").write_text("seconds,frames,processes,rss_mib\n" + "".join(
