@@ -203,8 +203,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"no train.py at {TRAIN_PY}: run the soak from a checkout of the repository")
     root = args.root or Path(tempfile.mkdtemp(prefix="soak-"))
     root.mkdir(parents=True, exist_ok=True)
+    given = [o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] == "hydra.run.dir"]
     print(f"soak: {args.minutes:g} min of train.py {' '.join(overrides)}, RSS of the process tree every "
-          f"{args.every:g} s, run dir {root / 'run'}")
+          f"{args.every:g} s, run dir {given[-1] if given else root / 'run'}")
     try:
         samples, status = soak(overrides, minutes=args.minutes, every=args.every, root=root)
         if not samples:
