@@ -100,10 +100,18 @@ def frames_done(run_dir: Path) -> int | None:
     return int(rows[-1].split(",")[0]) if rows else None
 
 
+def training_samples(samples: list[Sample]) -> list[Sample]:
+    """The samples taken since the run logged its first batch: its frame count moved from
+    where it started (None for a fresh run, the checkpoint's frame for a resumed one)."""
+    first = samples[0].frames if samples else None
+    start = next((i for i, s in enumerate(samples) if s.frames is not None and s.frames != first), None)
+    return samples[start:] if start is not None else []
+
+
 def fit_window(samples: list[Sample]) -> list[Sample]:
     """The samples the slope is fitted on: the second half of those taken since the run
     logged its first batch (all of them when it has not yet): start-up and warm-up left out."""
-    training = [s for s in samples if s.frames is not None] or samples
+    training = training_samples(samples) or samples
     return training[len(training) // 2:]
 
 
@@ -130,6 +138,7 @@ def train_command(overrides: list[str], run_dir: Path) -> list[str]:
     return [sys.executable, str(TRAIN_PY), *overrides, *extra]
 
 
+STARTUP_S = 600.0  # the most the soak waits for the run's first batch
 STOPPED = 128 + signal.SIGTERM  # the run's exit status after a stop signal (train.Stopped)
 
 
@@ -171,14 +180,23 @@ def soak(overrides: list[str], *, minutes: float, every: float, root: Path) -> t
     with open(root / "train.out", "w") as out:
         proc = subprocess.Popen(train_command(overrides, run_dir), stdout=out, stderr=subprocess.STDOUT,
                                 start_new_session=True)  # Ctrl-C here reaches the soak, not the run
-        start = time.monotonic()
-        try:
-            while (elapsed := time.monotonic() - start) < minutes * 60 and proc.poll() is None:
+        start, initial, trained_since = time.monotonic(), frames_done(run_dir), None
+        try:  # ``minutes`` of training, counted from the first batch (start-up is not the soak)
+            while proc.poll() is None:
+                elapsed = time.monotonic() - start
+                if trained_since is None and elapsed > STARTUP_S:
+                    print(f"\nsoak: no batch logged within {STARTUP_S:.0f} s; stopping", file=sys.stderr)
+                    break
+                if trained_since is not None and elapsed - trained_since >= minutes * 60:
+                    break
                 rss, count = tree_rss(proc.pid)
                 if count:
                     samples.append(Sample(elapsed, frames_done(run_dir), count, rss / MIB))
+                    if trained_since is None and samples[-1].frames not in (None, initial):
+                        trained_since = elapsed
                     frames = samples[-1].frames
-                    print(f"\rsoak: {elapsed:6.0f}/{minutes * 60:.0f} s  rss {rss / MIB:8.1f} MiB  "
+                    trained = 0.0 if trained_since is None else elapsed - trained_since
+                    print(f"\rsoak: trained {trained:6.0f}/{minutes * 60:.0f} s  rss {rss / MIB:8.1f} MiB  "
                           f"{count} processes  frame {'-' if frames is None else frames}   ",
                           end="", file=sys.stderr, flush=True)
                 time.sleep(max(0.0, every - (time.monotonic() - start - elapsed)))
@@ -194,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ours, overrides = (argv[: argv.index("--")], argv[argv.index("--") + 1:]) if "--" in argv else (argv, [])
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--minutes", type=float, required=True, help="how long the run trains")
+    parser.add_argument("--minutes", type=float, required=True, help="how long the run trains, from its first batch")
     parser.add_argument("--every", type=float, default=5.0, help="seconds between samples (default 5)")
     parser.add_argument("--root", type=Path, default=None,
                         help="directory for the run, its output and soak.csv (default: a temporary one, removed)")
