@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -77,3 +79,34 @@ def test_a_short_soak_prints_positive_samples_and_a_slope(tmp_path):
     assert "stopped by the soak" in result.stdout
     assert (tmp_path / "run" / "checkpoints" / "last.pt").is_file()  # stopped like Ctrl-C: it saved
     assert len((tmp_path / "soak.csv").read_text().splitlines()) >= len(rows) + 1  # header + every sample
+
+
+@pytest.mark.slow
+def test_sigterm_to_the_soak_stops_its_run_too(tmp_path):
+    """A soak started in the background (where SIGINT is ignored) is stopped with SIGTERM: it
+    stops its run with a checkpoint instead of leaving it training alone in its directory."""
+    tiny = ["logger=csv", "reward=icm", "collector.num_envs=2", "collector.num_workers=2",
+            "collector.frames_per_batch=100", "algorithm.epochs=1", "algorithm.minibatch_size=50",
+            "checkpoint_every_frames=null", "evaluation.every_frames=null"]
+    proc = subprocess.Popen([sys.executable, "-m", "empower_rl.analysis.soak", "--minutes", "10", "--every", "1",
+                             "--root", str(tmp_path), "--", *tiny], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    csv = tmp_path / "run" / "csv" / "scalars" / "perf" / "frames_per_s.csv"
+    deadline = time.monotonic() + 300
+    while not (csv.exists() and csv.read_text().strip()) and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.5)
+    assert csv.exists(), "the soak's run never logged a batch"
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=180)
+    assert "soak: interrupted; stopping the run" in err
+    assert "stopped by the soak" in out
+    assert (tmp_path / "run" / "checkpoints" / "last.pt").is_file()
+    alive = [p for p in Path("/proc").iterdir() if p.name.isdigit() and _cmdline_has(p, str(tmp_path / "run"))]
+    assert not alive, "the run outlived its soak"
+
+
+def _cmdline_has(proc: Path, text: str) -> bool:
+    try:
+        return text.encode() in (proc / "cmdline").read_bytes()
+    except OSError:
+        return False

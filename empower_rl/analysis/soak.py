@@ -171,6 +171,10 @@ def table(samples: list[Sample], rows: int = 24) -> str:
     return "\n".join(lines)
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def soak(overrides: list[str], *, minutes: float, every: float, root: Path) -> tuple[list[Sample], int]:
     """Run ``train.py`` for ``minutes``, sampling the tree's RSS every ``every`` seconds;
     return the samples and the run's exit status (143: stopped by the soak's SIGTERM)."""
@@ -180,6 +184,9 @@ def soak(overrides: list[str], *, minutes: float, every: float, root: Path) -> t
     with open(root / "train.out", "w") as out:
         proc = subprocess.Popen(train_command(overrides, run_dir), stdout=out, stderr=subprocess.STDOUT,
                                 start_new_session=True)  # Ctrl-C here reaches the soak, not the run
+        # SIGTERM stops the soak as Ctrl-C does (a background job ignores SIGINT): the run is
+        # stopped too, never left training on its own in its directory
+        previous = signal.signal(signal.SIGTERM, _interrupt)
         start, initial, trained_since = time.monotonic(), frames_done(run_dir), None
         try:  # ``minutes`` of training, counted from the first batch (start-up is not the soak)
             while proc.poll() is None:
@@ -203,6 +210,7 @@ def soak(overrides: list[str], *, minutes: float, every: float, root: Path) -> t
         except KeyboardInterrupt:
             print("\nsoak: interrupted; stopping the run", file=sys.stderr)
         finally:
+            signal.signal(signal.SIGTERM, previous)
             status = stop(proc)
             print(file=sys.stderr)
     return samples, status
