@@ -86,6 +86,9 @@ TABLE = [
     (["resume={saved}", "reward=icm"], "another reward icm, empowerment (now icm)", False),
     (["resume={saved}", SAC], "another algorithm empower_rl.algorithms.ppo.PPO (now empower_rl.algorithms.sac.SAC)", False),
     (["resume={saved}", "bound=vlb"], "another bound empower_rl.bounds.JSDBound (now empower_rl.bounds.VLBBound)", False),
+    (["resume={corrupt}"], "no intact checkpoint (last.pt: ", True),  # both checkpoints truncated
+    # logging
+    (["logger.mode=foo"], "logger.mode=foo: choose one of offline, online, disabled", True),
 ]
 
 
@@ -99,15 +102,27 @@ def saved(tmp_path_factory) -> Path:
     return run_dir
 
 
+@pytest.fixture(scope="module")
+def corrupt(tmp_path_factory) -> Path:
+    """A run directory whose last.pt and previous.pt are both cut short (a kill mid-copy)."""
+    run_dir = tmp_path_factory.mktemp("corrupt")
+    for frames in (100, 200):
+        checkpoint.save(run_dir, {"frames": frames, "w": torch.ones(100)})
+    for name in ("last.pt", "previous.pt"):
+        path = run_dir / "checkpoints" / name
+        path.write_bytes(path.read_bytes()[:200])
+    return run_dir
+
+
 def train(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, str(ROOT / "train.py"), *args], cwd=ROOT,
                           capture_output=True, text=True, timeout=300)
 
 
 @pytest.mark.parametrize("overrides,message,cli", TABLE, ids=lambda x: " ".join(x) if isinstance(x, list) else None)
-def test_bad_config_gets_one_line_naming_the_key_and_writes_nothing(overrides, message, cli, saved, tmp_path):
+def test_bad_config_gets_one_line_naming_the_key_and_writes_nothing(overrides, message, cli, saved, corrupt, tmp_path):
     run_dir, sweep_dir = tmp_path / "run", tmp_path / "sweep"
-    argv = [o.format(saved=saved) for o in overrides] + [f"hydra.run.dir={run_dir}", f"hydra.sweep.dir={sweep_dir}"]
+    argv = [o.format(saved=saved, corrupt=corrupt) for o in overrides] + [f"hydra.run.dir={run_dir}", f"hydra.sweep.dir={sweep_dir}"]
     with pytest.raises(ConfigError) as err:
         preflight(argv)
     assert message in str(err.value) and "\n" not in str(err.value), str(err.value)
