@@ -183,8 +183,8 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
     every = Every(cfg.checkpoint_every_frames, frames), Every(ev.every_frames, frames)
     clock = Clock(cfg.get("checkpoint_every_minutes"))
     tic, metrics = time.perf_counter(), {}
-    try:
-        with signals:
+    with signals:  # through shutdown too: a second signal exits at once even if shutdown hangs
+        try:
             with StopSignals.ignored():  # the workers leave the stop signals to this process
                 collector = make_collector(
                     env_cfg, algorithm.policy, num_envs=col.num_envs, num_workers=col.num_workers,
@@ -221,15 +221,15 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
                     save()
                 tic = time.perf_counter()
             save()  # the end, or the stop signal's safe point
-    except KeyboardInterrupt:
-        save()  # an interrupted run keeps every frame it trained on
-        raise Interrupted(f"interrupted at frame {frames}; checkpoint saved, continue with resume={run_dir}") from None
-    finally:
-        if collector is not None:
-            collector.shutdown()
-        logger.close()
-        if evaluate is not None:
-            evaluate.close()
+        except KeyboardInterrupt:
+            save()  # an interrupted run keeps every frame it trained on
+            raise Interrupted(f"interrupted at frame {frames}; checkpoint saved, continue with resume={run_dir}") from None
+        finally:
+            if collector is not None:
+                collector.shutdown()
+            logger.close()
+            if evaluate is not None:
+                evaluate.close()
     if signals.received is not None:
         print(f"{signals.name}: stopped at frame {frames}; {_kept(run_dir, saved_at)}; continue with "
               f"resume=auto in the same run directory", file=sys.stderr, flush=True)

@@ -53,22 +53,15 @@ def wait_for_frames(proc: subprocess.Popen, run_dir: Path, frames: int, timeout:
     raise AssertionError(f"no {frames} frames within {timeout} s")
 
 
-def read_until(proc: subprocess.Popen, text: str, timeout: float = 60) -> str:
-    """Read ``proc``'s stderr line by line until a line holds ``text``; return what was read."""
-    import selectors
-
-    seen, deadline = "", time.monotonic() + timeout
-    with selectors.DefaultSelector() as sel:
-        sel.register(proc.stderr, selectors.EVENT_READ)
-        while time.monotonic() < deadline:
-            if sel.select(timeout=1.0):
-                line = proc.stderr.readline()
-                seen += line
-                if text in line:
-                    return seen
-                if not line:
-                    break
-    raise AssertionError(f"no {text!r} on stderr: {seen[-2000:]}")
+def read_until(proc: subprocess.Popen, text: str) -> str:
+    """Read ``proc``'s stderr line by line until a line holds ``text``; return what was read.
+    Plain blocking reads: a select() on the pipe misses lines already in the reader's buffer."""
+    seen = ""
+    for line in iter(proc.stderr.readline, ""):
+        seen += line
+        if text in line:
+            return seen
+    raise AssertionError(f"no {text!r} on stderr before it closed: {seen[-2000:]}")
 
 
 def finish(proc: subprocess.Popen, timeout: float = 300) -> tuple[int, str]:
@@ -176,15 +169,18 @@ def test_a_stop_signal_checkpoints_and_a_rerun_finishes_the_frames(tmp_path, sig
 @pytest.mark.slow
 def test_a_second_signal_exits_at_once(tmp_path):
     run_dir = tmp_path / "run"
-    proc = start(run_dir, "collector.total_frames=100000", "checkpoint_every_frames=200")
-    wait_for_frames(proc, run_dir, 300)
+    # 2,000-frame batches take seconds: the second signal lands while the first waits for the
+    # batch's end (with 100-frame batches the run could finish stopping in between)
+    proc = start(run_dir, "collector.total_frames=100000", "collector.frames_per_batch=2000",
+                 "checkpoint_every_frames=2000")
+    wait_for_frames(proc, run_dir, 2000)
     os.kill(proc.pid, signal.SIGTERM)
     seen = read_until(proc, "stopping at the next batch")  # two signals sent at once coalesce
     os.kill(proc.pid, signal.SIGTERM)
     rc, err = finish(proc, timeout=30)
     assert rc == 128 + signal.SIGTERM, (seen + err)[-2000:]
     assert "SIGTERM again: exiting now; checkpoint" in err
-    assert checkpoint.load(run_dir)["frames"] >= 200  # the last periodic checkpoint stays intact
+    assert checkpoint.load(run_dir)["frames"] >= 2000  # the last periodic checkpoint stays intact
 
 
 @pytest.mark.slow
