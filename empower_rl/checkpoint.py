@@ -122,9 +122,8 @@ def load_checked(resume: str | os.PathLike) -> tuple[Path, dict[str, Any]]:
     """The newest intact checkpoint that ``resume=`` names and its path. A damaged
     ``last.pt`` (truncated by a kill, bad frame count, non-finite values) falls back to
     ``previous.pt`` with one warning line; none intact is a :class:`ConfigError`."""
-    found, problems = candidates(resume), []
-    resolve(resume)  # the no-such-checkpoint error
-    for path in found:
+    problems = []
+    for path in candidates(resume) or [resolve(resume)]:  # resolve raises the no-such-checkpoint error
         try:
             state = torch.load(path, map_location="cpu", weights_only=False)
             _check(state)

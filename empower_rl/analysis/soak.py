@@ -128,6 +128,13 @@ def slope_mib_per_hour(samples: list[Sample]) -> float | None:
     return cov / var * 3600 if var else None
 
 
+def run_dir_of(overrides: list[str], root: Path) -> Path:
+    """The run's directory: the overrides' ``hydra.run.dir`` (an existing run continues
+    there), else ``<root>/run``."""
+    given = [o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] == "hydra.run.dir"]
+    return Path(given[-1]).expanduser() if given else root / "run"
+
+
 def train_command(overrides: list[str], run_dir: Path) -> list[str]:
     """``python train.py`` with ``overrides``; a run dir, a long budget and no progress bar
     unless the overrides set them."""
@@ -151,12 +158,7 @@ def stop(proc: subprocess.Popen, *, grace_s: float = 120.0) -> int:
         try:
             return proc.wait(timeout=grace_s)
         except subprocess.TimeoutExpired:
-            for sig in (signal.SIGKILL,):
-                os.killpg(proc.pid, sig)
-                try:
-                    return proc.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    continue
+            os.killpg(proc.pid, signal.SIGKILL)
     return proc.wait()
 
 
@@ -178,8 +180,7 @@ def _interrupt(signum, frame) -> None:
 def soak(overrides: list[str], *, minutes: float, every: float, root: Path) -> tuple[list[Sample], int]:
     """Run ``train.py`` for ``minutes``, sampling the tree's RSS every ``every`` seconds;
     return the samples and the run's exit status (143: stopped by the soak's SIGTERM)."""
-    given = [o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] == "hydra.run.dir"]
-    run_dir = Path(given[-1]).expanduser() if given else root / "run"  # an existing run continues there
+    run_dir = run_dir_of(overrides, root)
     samples: list[Sample] = []
     with open(root / "train.out", "w") as out:
         proc = subprocess.Popen(train_command(overrides, run_dir), stdout=out, stderr=subprocess.STDOUT,
@@ -229,9 +230,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"no train.py at {TRAIN_PY}: run the soak from a checkout of the repository")
     root = args.root or Path(tempfile.mkdtemp(prefix="soak-"))
     root.mkdir(parents=True, exist_ok=True)
-    given = [o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] == "hydra.run.dir"]
     print(f"soak: {args.minutes:g} min of train.py {' '.join(overrides)}, RSS of the process tree every "
-          f"{args.every:g} s, run dir {given[-1] if given else root / 'run'}")
+          f"{args.every:g} s, run dir {run_dir_of(overrides, root)}")
     try:
         samples, status = soak(overrides, minutes=args.minutes, every=args.every, root=root)
         if not samples:
