@@ -31,7 +31,7 @@ benchmark) the caller passes in, so no bound knows the policy:
 Negatives x~ ~ p(x|z) for KLD/JSD are paired with the positive's (y, z): that is how the
 product p(x|z) p(y|z) is sampled given z (the policy resamples an action at s_t in RL).
 
-Every bound standardizes its network input with running moments (:class:`RunningNorm`):
+Every bound standardizes its network input with running moments (:class:`empower_rl.moments.RunningMoments`):
 call ``update_normalizer(x, y, z)`` on each training batch before ``loss`` (RL) or once on
 the whole data set (benchmark); the moments live in ``state_dict``.
 
@@ -57,7 +57,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from empower_rl.nets import Activation, RunningNorm, glu_mlp, zero_output_layer
+from empower_rl.moments import RunningMoments
+from empower_rl.nets import Activation, glu_mlp, zero_output_layer
 
 __all__ = ["MIBound", "VLBBound", "KLDBound", "JSDBound", "BOUNDS", "make_bound"]
 
@@ -204,7 +205,7 @@ class VLBBound(MIBound):
             hidden=tuple(hidden),
             activation=activation,
         )
-        self.norm = RunningNorm(y_dim + z_dim)
+        self.norm = RunningMoments((y_dim + z_dim,), eps=1e-6)
         self.log_std_bounds = (float(log_std_bounds[0]), float(log_std_bounds[1]))
 
     def _net_input(self, x, y, z):
@@ -266,7 +267,7 @@ class _CriticBound(MIBound):
         )
         if zero_init:  # the untrained critic says "no information" everywhere
             zero_output_layer(self.net, bias=self.no_information)
-        self.norm = RunningNorm(x_dim + y_dim + z_dim)
+        self.norm = RunningMoments((x_dim + y_dim + z_dim,), eps=1e-6)
 
     def _net_input(self, x, y, z):
         return torch.cat([x, y, z], dim=-1)

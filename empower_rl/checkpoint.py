@@ -10,11 +10,11 @@ is a non-negative integer, its tensors are finite) and falls back from ``last.pt
 last good checkpoint stays (one warning line).
 
 Replay algorithms (SAC, DDPG+HER) also keep their replay buffer beside it
-(``checkpoints/replay/``: the stored transitions, oldest first, as a memory-mapped
-TensorDict, and the frame count they belong to), so a resumed off-policy run samples from
-the same experience instead of refilling an empty buffer. It is written to
-``replay.tmp/`` and swapped in by renames; on resume a replay whose frame count differs from
-the checkpoint's is not used (one warning), never mixed in.
+(``checkpoints/replay/``: TorchRL's ``ReplayBuffer.dumps`` of the buffer, which restores the
+storage in place, the write cursor and the write count, and the frame count it belongs to),
+so a resumed off-policy run samples from the same experience instead of refilling an empty
+buffer. It is written to ``replay.tmp/`` and swapped in by renames; on resume a replay whose
+frame count differs from the checkpoint's is not used (one warning), never mixed in.
 """
 
 from __future__ import annotations
@@ -148,27 +148,14 @@ def existing(run_dir: str | os.PathLike) -> Path | None:
     return found[0] if found else None
 
 
-def buffer_contents(buffer):
-    """The transitions a TorchRL replay buffer holds, oldest first ``[len(buffer)]``: a full
-    round-robin storage is rotated at its write cursor, so re-extending a fresh buffer with
-    them rebuilds the same episodes in the same order (HER reads episode ends from it)."""
-    n = len(buffer)
-    data = buffer.storage[:n]
-    cursor = buffer.write_count % n if n else 0
-    if n == len(buffer.storage) and cursor:  # wrapped: the oldest transition is at the cursor
-        data = torch.cat([data[cursor:], data[:cursor]])
-    return data
-
-
 def save_replay(run_dir: str | os.PathLike, buffer, *, frames: int) -> Path:
-    """Write ``buffer``'s transitions to ``run_dir/checkpoints/replay`` (see the module
-    docstring); return the directory."""
+    """Write ``buffer`` (``buffer.dumps``) to ``run_dir/checkpoints/replay`` with the frame
+    count it belongs to (see the module docstring); return the directory."""
     directory = Path(run_dir) / CHECKPOINT_DIR
     final, tmp, old = directory / REPLAY, directory / f"{REPLAY}.tmp", directory / f"{REPLAY}.old"
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    if len(buffer):
-        buffer_contents(buffer).memmap(tmp / "data")
+    buffer.dumps(tmp / "buffer")
     (tmp / "frames").write_text(str(int(frames)))
     shutil.rmtree(old, ignore_errors=True)
     if final.exists():
@@ -179,10 +166,10 @@ def save_replay(run_dir: str | os.PathLike, buffer, *, frames: int) -> Path:
 
 
 def load_replay(resume: str | os.PathLike, buffer, *, frames: int) -> int:
-    """Refill ``buffer`` from the replay saved beside the checkpoint ``resume`` names, if it
-    belongs to ``frames``; return the number of transitions restored (0: none)."""
+    """Restore ``buffer`` (``buffer.loads``) from the replay saved beside the checkpoint
+    ``resume`` names, if it belongs to ``frames``; return the transitions restored (0: none)."""
     directory = resolve(resume).parent / REPLAY
-    if not (directory / "frames").is_file():
+    if not (directory / "frames").is_file() or not (directory / "buffer").is_dir():
         warnings.warn(f"resume={resume}: no saved replay buffer in {directory}; it refills from empty",
                       stacklevel=2)
         return 0
@@ -191,10 +178,5 @@ def load_replay(resume: str | os.PathLike, buffer, *, frames: int) -> int:
         warnings.warn(f"resume={resume}: the saved replay buffer is from frame {saved}, the checkpoint "
                       f"from frame {frames}; not used, it refills from empty", stacklevel=2)
         return 0
-    if not (directory / "data").exists():
-        return 0
-    from tensordict import TensorDict
-
-    data = TensorDict.load_memmap(directory / "data")
-    buffer.extend(data)
-    return len(data)
+    buffer.loads(directory / "buffer")
+    return len(buffer)

@@ -128,7 +128,6 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("*.features", POSITIVE_INT),
     ("*.negatives", POSITIVE_INT),
     ("*.glu_gates", POSITIVE_INT),
-    ("*.utd", POSITIVE),
     ("*.updates_per_frame", POSITIVE),
     ("*.max_grad_norm", POSITIVE),
     ("*.alpha_init", POSITIVE),

@@ -1,11 +1,15 @@
-"""Network builders shared by the MI bounds and the intrinsic rewards.
+"""Network builders: the one MLP builder, GLU stacks, the policies' actor and input pieces.
 
 Two shapes from the paper's "Empowerment Implementation" (appendix, Experiment Details):
 
-- :func:`mlp`: fully connected layers, e.g. the JSD/KLD ``T`` network with six hidden layers
-  (512, 512, 216, 128, 64, 32);
+- :func:`mlp`: fully connected layers (TorchRL's ``MLP``), e.g. the JSD/KLD ``T`` network with
+  six hidden layers (512, 512, 216, 128, 64, 32);
 - :class:`GLUStack`: gated linear units (Dauphin et al., 2017), e.g. the VLB network on PR2 with
   four GLU layers of 256 gates followed by fully connected (128, 64).
+
+And what the algorithms share: :func:`in_features` (the policy inputs' widths, read from the
+env's spec), :func:`tanh_normal_actor` (PPO's and SAC's policy), :class:`InputNorm` (PPO's
+``obs_norm`` and DDPG+HER's input normalizer) and :class:`ActionBox` (DDPG+HER's squashing).
 
 Example:
     >>> import torch
@@ -19,11 +23,20 @@ Example:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Literal
 
 import torch
+from tensordict import TensorDictBase
+from tensordict.nn import NormalParamExtractor, TensorDictModule, TensorDictModuleBase, TensorDictSequential
+from tensordict.nn.distributions import AddStateIndependentNormalScale
 from torch import nn
+from torchrl.data import Composite, TensorSpec
+from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
+
+from empower_rl.config import ConfigError
+from empower_rl.moments import RunningMoments
 
 Activation = Literal["relu", "elu", "tanh", "silu"]
 
@@ -51,8 +64,9 @@ def mlp(
     hidden: Sequence[int] = (256,),
     *,
     activation: Activation = "relu",
-) -> nn.Sequential:
-    """A fully connected network ``[B, in_dim] -> [B, out_dim]``, linear output.
+) -> MLP:
+    """A fully connected network ``[B, in_dim] -> [B, out_dim]``, linear output: TorchRL's
+    ``MLP`` (which also concatenates several inputs) with the activation named in config.
 
     Args:
         in_dim: input width.
@@ -60,14 +74,8 @@ def mlp(
         hidden: widths of the hidden layers, in order; ``()`` gives one linear layer.
         activation: nonlinearity after each hidden layer.
     """
-    act = activation_class(activation)
-    layers: list[nn.Module] = []
-    width = in_dim
-    for h in hidden:
-        layers += [nn.Linear(width, h), act()]
-        width = h
-    layers.append(nn.Linear(width, out_dim))
-    return nn.Sequential(*layers)
+    return MLP(in_features=in_dim, out_features=out_dim, num_cells=list(hidden),
+               activation_class=activation_class(activation))
 
 
 def output_layer(net: nn.Module) -> nn.Linear:
@@ -133,50 +141,112 @@ def glu_mlp(
     return nn.Sequential(stack, mlp(stack.out_dim, out_dim, hidden, activation=activation))
 
 
-class RunningNorm(nn.Module):
-    """Standardizes inputs ``[..., dim]`` with running moments; identity until first updated.
+def in_features(observation_spec: Composite, keys: Sequence[str]) -> dict[str, int]:
+    """Feature size of each of ``keys`` (the env's ``policy_keys``), or a one-line error."""
+    missing = [k for k in keys if k not in observation_spec.keys(True)]
+    if missing:
+        raise ConfigError(
+            f"env.policy_keys: {missing} not in the env's observation; it has "
+            f"{sorted(str(k) for k in observation_spec.keys())}"
+        )
+    return {k: observation_spec[k].shape[-1] for k in keys}
 
-    The bounds' inputs (actions, states, object states; or the benchmark's Y, whose scale grows
-    as Z^2) differ in scale by orders of magnitude, and an unnormalized MLP spends most of its
-    training fitting those scales. Moments are accumulated in float64 over every ``update``
-    (exact pooled mean and variance, so one update on the whole data set equals many on its
-    parts), and saved in ``state_dict``.
 
-    Example:
-        >>> import torch
-        >>> norm = RunningNorm(2)
-        >>> norm.update(torch.tensor([[0.0, 10.0], [2.0, 30.0]]))
-        >>> norm(torch.tensor([[1.0, 20.0]]))
-        tensor([[0., 0.]])
+class InputNorm(TensorDictModuleBase):
+    """Standardizes each of ``keys`` into ``<key>_norm`` with its own :class:`RunningMoments`
+    (``clip((x - μ) / max(σ, eps), ±clip)``), updated only by :meth:`update`.
+
+    It sits first in the networks that read it (PPO's policy and critic, DDPG+HER's actor
+    and critic), so a relabelled HER goal is normalized after relabelling (a replay-buffer
+    transform would normalize the stale goal, TORCHRL_NOTES). σ is floored at ``eps`` as in
+    OpenAI baselines' HER normalizer (Andrychowicz et al. 2017).
+
+    Shapes: ``<key>`` ``[*B, D]`` -> ``<key>_norm`` ``[*B, D]``.
     """
 
-    def __init__(self, dim: int, *, eps: float = 1e-6) -> None:
+    def __init__(self, dims: dict[str, int], *, clip: float = 5.0, eps: float = 1e-2) -> None:
         super().__init__()
-        self.eps = eps
-        self.register_buffer("count", torch.zeros((), dtype=torch.float64))
-        self.register_buffer("mean", torch.zeros(dim, dtype=torch.float64))
-        self.register_buffer("m2", torch.zeros(dim, dtype=torch.float64))
-        self.register_buffer("loc", torch.zeros(dim))
-        self.register_buffer("scale", torch.ones(dim))
+        self.in_keys = list(dims)
+        self.out_keys = [f"{k}_norm" for k in dims]
+        self.norms = nn.ModuleDict({k: RunningMoments((d,), eps=eps, clip=clip) for k, d in dims.items()})
 
-    @torch.no_grad()
-    def update(self, h: torch.Tensor) -> None:
-        """Pool the moments of ``h`` ``[..., dim]`` into the running ones (Chan et al.)."""
-        h = h.reshape(-1, h.shape[-1]).to(torch.float64)
-        n = h.shape[0]
-        if n == 0:
-            return
-        mean = h.mean(0)
-        m2 = (h - mean).pow(2).sum(0)
-        tot = self.count + n
-        delta = mean - self.mean
-        self.mean += delta * (n / tot)
-        self.m2 += m2 + delta.pow(2) * (self.count * n / tot)
-        self.count.fill_(tot)
-        self.loc.copy_(self.mean.to(self.loc.dtype))
-        var = self.m2 / self.count.clamp(min=1.0)
-        self.scale.copy_(var.sqrt().clamp(min=self.eps).to(self.scale.dtype))
+    def update(self, batch: TensorDictBase, *, extra: dict[str, Sequence] | None = None) -> None:
+        """Fold ``batch[key]`` (and ``batch[k]`` for each ``k`` in ``extra[key]``) into the
+        statistics of each input."""
+        for key, norm in self.norms.items():
+            values = [batch.get(key)] + [batch.get(k) for k in (extra or {}).get(key, ())]
+            norm.update(torch.cat([v.reshape(-1, v.shape[-1]) for v in values]))
 
-    def forward(self, h: torch.Tensor) -> torch.Tensor:
-        """``(h - mean) / std``, elementwise over the last dim."""
-        return (h - self.loc) / self.scale
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        for key, out in zip(self.in_keys, self.out_keys):
+            tensordict.set(out, self.norms[key](tensordict.get(key)))
+        return tensordict
+
+
+def tanh_normal_actor(
+    *,
+    in_keys: Sequence[str],
+    n_in: int,
+    action_spec: TensorSpec,
+    hidden: Sequence[int],
+    activation: type[nn.Module] = nn.Tanh,
+    scale: Literal["state", "param"] = "state",
+    scale_init: float = 1.0,
+    head_gain: float | None = None,
+    first: Sequence[TensorDictModuleBase] = (),
+    device: str | torch.device = "cpu",
+) -> ProbabilisticActor:
+    """A ``TanhNormal`` policy over the action box of ``action_spec`` (PPO's and SAC's).
+
+    An MLP on ``in_keys`` (concatenated, ``n_in`` wide) gives the mean and, for
+    ``scale="state"``, a second head mapped to the scale by a biased softplus
+    (``NormalParamExtractor``); ``scale="param"`` learns one log-std per action dimension
+    shared by every state (stable-baselines3, CleanRL), starting at ``scale_init``.
+    ``head_gain``: orthogonal init gain of the output layer, bias 0 (SB3: 0.01); None keeps
+    PyTorch's default. ``first``: modules run before the MLP (an :class:`InputNorm`).
+    The actor records ``action_log_prob``, ``loc`` and ``scale`` (the empowerment bounds read them).
+    """
+    from empower_rl.envs import action_bounds  # envs imports the task suite: only when building
+
+    if scale not in ("state", "param"):
+        raise ValueError(f"algorithm.scale={scale!r}: choose one of state, param")
+    n_act = action_spec.shape[-1]
+    net = MLP(in_features=n_in, out_features=2 * n_act if scale == "state" else n_act,
+              num_cells=list(hidden), activation_class=activation)
+    if head_gain is not None:
+        last = output_layer(net)
+        nn.init.orthogonal_(last.weight, gain=head_gain)
+        nn.init.zeros_(last.bias)
+    head = NormalParamExtractor() if scale == "state" else AddStateIndependentNormalScale(
+        n_act, init_value=math.log(scale_init))
+    low, high = action_bounds(action_spec)
+    return ProbabilisticActor(
+        TensorDictSequential(
+            *first,
+            TensorDictModule(net, in_keys=list(in_keys), out_keys=["policy_params"]),
+            TensorDictModule(head, in_keys=["policy_params"], out_keys=["loc", "scale"]),
+        ),
+        in_keys=["loc", "scale"], spec=action_spec, distribution_class=TanhNormal,
+        distribution_kwargs={"low": low.to(device), "high": high.to(device)}, return_log_prob=True,
+    ).to(device)
+
+
+class ActionBox(nn.Module):
+    """The action box ``[low, high]`` of DDPG+HER's networks, around an MLP ``net``.
+
+    ``squash=True`` (the actor): ``mid + half_range * tanh(net(*inputs))``, an action in the
+    box. ``squash=False`` (the critic): ``net(*inputs[:-1], (action - mid) / half_range)``,
+    the last input (the action) entering in ``[-1, 1]``.
+    """
+
+    def __init__(self, net: nn.Module, low: torch.Tensor, high: torch.Tensor, *, squash: bool) -> None:
+        super().__init__()
+        self.net, self.squash = net, squash
+        self.register_buffer("mid", ((high + low) / 2).float())
+        self.register_buffer("half_range", ((high - low) / 2).float())
+
+    def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
+        if self.squash:
+            return self.mid + self.half_range * torch.tanh(self.net(*inputs))
+        *rest, action = inputs
+        return self.net(*rest, (action - self.mid) / self.half_range)

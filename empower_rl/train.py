@@ -2,8 +2,9 @@
 
     collect        a batch [num_envs, T] from the collector's worker processes
     add rewards    intrinsic rewards and their mix, in this process (DESIGN.md, data flow)
-    update_rewards train the intrinsic-reward networks on the batch
-    update_policy  PPO epochs (or replay-buffer steps) on the mixed reward
+    update         the algorithm (algorithms/base.py): PPO trains the reward networks on the
+                   batch, then its epochs; a replay learner stores the batch and trains both
+                   on samples whose rewards it recomputes
     log            extrinsic return and success (the headline), losses, frames/s
     checkpoint     every ``checkpoint_every_frames`` and ``checkpoint_every_minutes``, at the
                    end, and at the next batch after SIGTERM/SIGUSR1/SIGUSR2 (empower_rl.stopping)
@@ -26,6 +27,7 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 
 from empower_rl import checkpoint
+from empower_rl.algorithms.base import Algorithm
 from empower_rl.config import ConfigError, _choice, check_run_dir, validate
 from empower_rl.diagnostics import manipulation_metrics
 from empower_rl.envs import make_collector, probe_specs
@@ -100,28 +102,26 @@ def build_pieces(cfg: DictConfig):
     finally:
         specs.close(raise_if_closed=False)
     algorithm = build(cfg.algorithm, observation_spec=specs.observation_spec, action_spec=specs.action_spec,
-                      policy_keys=env_cfg["policy_keys"], device=cfg.device)
+                      policy_keys=env_cfg["policy_keys"], reward=reward, env=env_cfg, device=cfg.device)
+    if not isinstance(algorithm, Algorithm):
+        raise ConfigError(f"algorithm._target_={cfg.algorithm._target_}: not an empower_rl.algorithms.base.Algorithm "
+                          "(the contract train.py calls: policy, update(batch, *, frames), reward_data)")
     return env_cfg, reward, algorithm
 
 
-def keeps_replay(cfg: DictConfig, algorithm) -> bool:
+def keeps_replay(cfg: DictConfig, algorithm: Algorithm) -> bool:
     """Whether checkpoints carry the algorithm's replay buffer (``checkpoint_replay``)."""
-    return bool(cfg.get("checkpoint_replay", True)) and getattr(algorithm, "replay", False)
+    return bool(cfg.get("checkpoint_replay", True)) and algorithm.buffer is not None
 
 
-def update(batch: TensorDictBase, reward, algorithm, *, frames: int) -> tuple[TensorDictBase, dict[str, float]]:
-    """Intrinsic rewards on the collected batch, then update_rewards and update_policy.
-
-    An on-policy algorithm trains on the batch as mixed here; a replay algorithm
-    (``algorithm.replay``) stores it, recomputes the rewards on each sample with the current
-    networks and trains the reward networks on those samples itself.
-    """
+def update(batch: TensorDictBase, reward, algorithm: Algorithm, *, frames: int) -> tuple[TensorDictBase, dict[str, float]]:
+    """Intrinsic rewards on the collected batch (statistics folded in once per batch), then
+    the algorithm's update, which trains the reward networks too (``reward_data``)."""
     # non-finite values stop the run where they first appear (guards.py), before a reward
     # or a loss reads them and before a NaN weight is ever checkpointed
     check_finite(batch, where="collected batch", frames=frames)
     batch = reward.apply(batch, frames=frames)
-    metrics = {} if getattr(algorithm, "replay", False) else reward.update(batch, frames=frames)
-    metrics.update(algorithm.update(batch, reward=reward, frames=frames))
+    metrics = algorithm.update(batch, frames=frames)
     check_finite(metrics, where="losses", frames=frames, prefix="loss/")
     return batch, metrics
 

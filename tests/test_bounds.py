@@ -13,7 +13,8 @@ import torch
 
 from empower_rl.analysis import mi_benchmark as mb
 from empower_rl.bounds import BOUNDS, JSDBound, KLDBound, MIBound, VLBBound, make_bound
-from empower_rl.nets import GLUStack, RunningNorm, glu_mlp, mlp
+from empower_rl.moments import RunningMoments
+from empower_rl.nets import GLUStack, glu_mlp, mlp
 
 SMALL = {"hidden": (32,), "glu_layers": 1, "glu_gates": 32}
 
@@ -102,7 +103,7 @@ def test_nets_shapes_and_running_norm_pools_exactly():
     assert mlp(3, 2, (8, 4))(torch.zeros(5, 3)).shape == (5, 2)
     assert glu_mlp(3, 2, glu_layers=2, glu_gates=8, hidden=(4,))(torch.zeros(5, 3)).shape == (5, 2)
     h = torch.randn(100, 3) * torch.tensor([1.0, 10.0, 100.0]) + 5
-    once, parts = RunningNorm(3), RunningNorm(3)
+    once, parts = RunningMoments(3), RunningMoments(3)
     once.update(h)
     for chunk in h.split(7):
         parts.update(chunk)

@@ -39,9 +39,9 @@ def specs():
 
 @pytest.mark.parametrize("option", group_options("algorithm"))
 def test_algorithms_instantiate(make_cfg, specs, option):
-    cfg = make_cfg(f"algorithm={option}")
+    cfg = make_cfg(f"algorithm={option}", "env=fetch_pick_place")
     algo = build(cfg.algorithm, observation_spec=specs.observation_spec, action_spec=specs.action_spec,
-                 policy_keys=list(cfg.env.policy_keys))
+                 policy_keys=list(cfg.env.policy_keys), env=OmegaConf.to_container(cfg.env, resolve=True))
     td = specs.reset()
     assert algo.policy(td)["action"].shape == specs.action_spec.shape
 

@@ -27,10 +27,11 @@ TINY_OFF = tuple(o for o in TINY if not o.startswith("algorithm.")) + (
 )
 
 
-def algorithm(make_cfg, option: str, env, *overrides: str):
+def algorithm(make_cfg, option: str, env, *overrides: str, reward=None):
     cfg = make_cfg(f"algorithm={option}", "env=fetch_pick_place", *overrides)
     return build(cfg.algorithm, observation_spec=env.observation_spec, action_spec=env.action_spec,
-                 policy_keys=list(cfg.env.policy_keys))
+                 policy_keys=list(cfg.env.policy_keys), reward=reward,
+                 env=OmegaConf.to_container(cfg.env, resolve=True))
 
 
 def reward_pipeline(make_cfg, option: str, env, *overrides: str):
@@ -73,17 +74,18 @@ def icm_via_env(make_cfg, icm_state, actions):
 @pytest.mark.slow
 def test_replay_samples_carry_intrinsic_rewards_of_the_current_networks(make_cfg, env):
     torch.manual_seed(0)
-    sac = algorithm(make_cfg, "sac", env, "algorithm.batch_size=64", "algorithm.warmup_frames=100000")
     # PyTorch's init: a zero-initialized forward model already predicts these still
     # transitions exactly, so "the model improved on them" could not be seen
     reward = reward_pipeline(make_cfg, "icm", env, "reward.components.icm.zero_init=false")
+    sac = algorithm(make_cfg, "sac", env, "algorithm.batch_size=64", "algorithm.warmup_frames=100000",
+                    reward=reward)
     icm = reward.components[0]
     env.set_seed(0)
     rollout = env.rollout(STEPS, break_when_any_done=False)  # random actions, [2, 50]
-    sac.update(reward.apply(rollout), reward=reward)  # stored; warm-up, so no SAC step yet
+    sac.update(reward.apply(rollout))  # stored; warm-up, so no SAC step yet
 
     def sample_and_compare():
-        sample, info = sac.buffer.sample(return_info=True)
+        sample, info = sac.sample(return_info=True)
         idx = torch.as_tensor(info["index"])
         via_env, next_obs = icm_via_env(make_cfg, icm.state_dict(), rollout["action"])
         torch.testing.assert_close(sample["next", "observation"], next_obs[idx])  # same transitions
@@ -168,10 +170,10 @@ def test_ddpg_her_on_an_env_without_a_goal_names_both_choices(make_cfg, tmp_path
 @pytest.mark.slow
 @pytest.mark.parametrize("option", ["sac", "ddpg_her"])
 def test_checkpoint_round_trips_optimizer_and_normalizer(make_cfg, env, option):
-    algo = algorithm(make_cfg, option, env, "algorithm.batch_size=32", "algorithm.warmup_frames=0")
     reward = reward_pipeline(make_cfg, "none", env)
+    algo = algorithm(make_cfg, option, env, "algorithm.batch_size=32", "algorithm.warmup_frames=0", reward=reward)
     env.set_seed(0)
-    algo.update(reward.apply(env.rollout(STEPS, algo.policy, break_when_any_done=False)), reward=reward)
+    algo.update(reward.apply(env.rollout(STEPS, algo.policy, break_when_any_done=False)))
     twin = algorithm(make_cfg, option, env)
     twin.load_state_dict(algo.state_dict())
     td = env.reset()
@@ -224,7 +226,7 @@ def test_her_td_targets_are_clipped_to_the_return_range(make_cfg, env):
     her.buffer.extend(synthetic_episodes(4))
     sample = her.sample()
     with torch.no_grad():  # a critic that overestimates wildly: the target stays in range
-        her.critic[-1].module.mlp[-1].bias.fill_(1e6)
+        her.critic[-1].module.net[-1].bias.fill_(1e6)
         target = her.loss.value_estimator.value_estimate(sample.clone())
     assert target.max() <= 2.0 and target.min() >= -2.0
 
@@ -267,7 +269,7 @@ def test_ddpg_her_learns_fetch_reach():
              "success_key": "is_success"}
     train_env = make_env(reach, num_envs=2, seed=0)
     her = DDPGHER(observation_spec=train_env.observation_spec, action_spec=train_env.action_spec,
-                  policy_keys=["observation", "desired_goal"], task=reach["task"])
+                  policy_keys=["observation", "desired_goal"], env=reach)
     evaluator = Evaluator(reach, episodes=10, seed=123)
     try:
         for _ in range(40):  # 4,000 frames, 1,500 optimizer steps
@@ -281,28 +283,46 @@ def test_ddpg_her_learns_fetch_reach():
     assert success >= 0.8
 
 
-def test_replay_round_trips_oldest_first_even_after_wrapping(make_cfg, env, tmp_path):
-    """checkpoint.save_replay/load_replay: a fresh buffer refilled from the saved replay holds
-    the same transitions in the same order, so HER finds the same episodes; a full buffer
-    that wrapped is saved from its write cursor on."""
+def test_replay_round_trips_in_place_even_after_wrapping(make_cfg, env, tmp_path):
+    """checkpoint.save_replay/load_replay (``ReplayBuffer.dumps/loads``): a fresh buffer
+    restored from the saved replay holds the same transitions at the same indices, with the
+    same write cursor and count, so HER finds the same episodes and the next batch overwrites
+    the same (oldest) slots; only the filled rows are written."""
     from empower_rl import checkpoint
 
     her = algorithm(make_cfg, "ddpg_her", env, "algorithm.buffer_size=50")
     data = synthetic_episodes(7)  # 70 transitions into 50 slots: wrapped, cursor at 20
     her.buffer.extend(data)
-    torch.testing.assert_close(checkpoint.buffer_contents(her.buffer)["next", "achieved_goal"],
-                               data[20:]["next", "achieved_goal"])
     checkpoint.save_replay(tmp_path, her.buffer, frames=70)
     checkpoint.save(tmp_path, {"frames": 70})
     twin = algorithm(make_cfg, "ddpg_her", env, "algorithm.buffer_size=50")
     assert checkpoint.load_replay(tmp_path, twin.buffer, frames=70) == 50
-    torch.testing.assert_close(twin.buffer.storage[:50]["next", "achieved_goal"], data[20:]["next", "achieved_goal"])
+    torch.testing.assert_close(twin.buffer.storage[:50], her.buffer.storage[:50])
+    assert twin.buffer.write_count == her.buffer.write_count == 70
+    more = synthetic_episodes(1, dx=0.02)
+    twin.buffer.extend(more.clone())
+    her.buffer.extend(more.clone())  # both overwrite slots 20-29, the oldest episode
+    torch.testing.assert_close(twin.buffer.storage[:50], her.buffer.storage[:50])
     sample, info = twin.buffer.sample(return_info=True)  # HER still samples within episodes
     assert sample["desired_goal"].shape == (twin.batch_size, 3)
     third = algorithm(make_cfg, "ddpg_her", env, "algorithm.buffer_size=50")
     with pytest.warns(UserWarning, match="from frame 70, the checkpoint from frame 80"):
         assert checkpoint.load_replay(tmp_path, third.buffer, frames=80) == 0
     assert len(third.buffer) == 0
+
+
+def test_replay_checkpoint_writes_the_filled_rows_only(make_cfg, env, tmp_path):
+    from empower_rl import checkpoint
+
+    her = algorithm(make_cfg, "ddpg_her", env)  # a 1M-transition buffer, 30 of them filled
+    her.buffer.extend(synthetic_episodes(3))
+    saved = checkpoint.save_replay(tmp_path, her.buffer, frames=30)
+    size = sum(f.stat().st_size for f in saved.rglob("*") if f.is_file())
+    assert size < 1_000_000  # the full capacity would be ~1 GB
+    twin = algorithm(make_cfg, "ddpg_her", env)
+    checkpoint.save(tmp_path, {"frames": 30})
+    assert checkpoint.load_replay(tmp_path, twin.buffer, frames=30) == 30
+    torch.testing.assert_close(twin.buffer.storage[:30], her.buffer.storage[:30])
 
 
 @pytest.mark.slow
@@ -339,7 +359,7 @@ def test_sac_learns_pendulum():
     pendulum = {"task": "Pendulum-v1", "max_episode_steps": 200}
     train_env = make_env(pendulum, num_envs=2, seed=0)
     sac = SAC(observation_spec=train_env.observation_spec, action_spec=train_env.action_spec,
-              policy_keys=["observation"], warmup_frames=1000, utd=1.0, hidden=(64, 64), lr=1e-3)
+              policy_keys=["observation"], warmup_frames=1000, updates_per_frame=1.0, hidden=(64, 64), lr=1e-3)
     evaluator = Evaluator(pendulum, episodes=10, seed=123)
     try:
         for _ in range(15):  # 6,000 frames, 5,000 SAC steps

@@ -63,7 +63,8 @@ def test_obs_norm_learns_the_input_moments_after_the_update_and_both_networks_re
     td = batch(ppo, mean=7.0, std=3.0)
     before = ppo.critic(td.clone()).get("state_value")
     ppo.update(td)
-    mean, std = ppo.input_norm.norms["observation"].stats()
+    norm = ppo.input_norm.norms["observation"]
+    mean, std = norm.mean, norm.std
     assert torch.allclose(mean, torch.full((OBS,), 7.0), atol=0.6)
     assert torch.allclose(std, torch.full((OBS,), 3.0), atol=0.6)
     # the loss trains the same normalizer the collector's policy carries (one set of stats)

@@ -1,10 +1,8 @@
 # DDPG + HER (Lillicrap et al. 2016; Andrychowicz et al. 2017): the paper's HER baseline on
-# env=fetch_pick_place (Figure 3e), with OpenAI baselines' HER defaults. Goal envs only.
+# env=fetch_pick_place (Figure 3e), with OpenAI baselines' HER defaults. Goal envs only; the
+# env's task (its compute_reward) relabels the reward for a substituted goal.
 #   python train.py algorithm=ddpg_her env=fetch_pick_place reward=none
 _target_: empower_rl.algorithms.ddpg_her.DDPGHER
-task: ${env.task}             # its compute_reward relabels the reward for a substituted goal
-task_kwargs: ${env.kwargs}
-env_name: ${env.name}         # for the error when the env has no goal
 hidden: [256, 256, 256]       # actor and critic MLPs, ReLU
 lr: 1.0e-3                    # actor and critic
 gamma: 0.98

@@ -10,6 +10,6 @@ alpha_init: 1.0
 target_entropy: auto      # -dim(action)
 batch_size: 256
 buffer_size: 1000000      # transitions
-utd: 0.25                 # optimizer steps per collected frame
+updates_per_frame: 0.25   # optimizer steps per collected frame (update-to-data ratio)
 warmup_frames: 10000      # frames stored before the first update
 reward_update_every: 1    # train the intrinsic-reward networks on every k-th replay sample

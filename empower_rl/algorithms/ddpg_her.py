@@ -31,9 +31,10 @@ from torchrl.modules import MLP
 from torchrl.objectives import DDPGLoss, SoftUpdate
 from torchrl.objectives.value import TD0Estimator
 
-from empower_rl.envs import action_bounds
-from empower_rl.algorithms.replay import InputNorm, Mean, check_whole_episodes, in_features, storable
+from empower_rl.algorithms.replay import FilledRows, ReplayLearner, check_whole_episodes, storable
 from empower_rl.config import ConfigError
+from empower_rl.envs import action_bounds
+from empower_rl.nets import ActionBox, InputNorm, in_features
 
 GOAL, ACHIEVED = "desired_goal", "achieved_goal"
 
@@ -118,25 +119,12 @@ class HERExploration(TensorDictModuleBase):
         return tensordict
 
 
-class _ScaledTanh(nn.Module):
-    """The actor's MLP on the normalized inputs, tanh-squashed into the action box."""
-
-    def __init__(self, mlp: nn.Module, low: torch.Tensor, high: torch.Tensor) -> None:
-        super().__init__()
-        self.mlp = mlp
-        self.register_buffer("mid", ((high + low) / 2).float())
-        self.register_buffer("half_range", ((high - low) / 2).float())
-
-    def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
-        return self.mid + self.half_range * torch.tanh(self.mlp(*inputs))
-
-
 # metric name -> DDPGLoss output key
 _LOGGED = {"loss/actor": "loss_actor", "loss/critic": "loss_value", "train/td_error": "td_error",
            "train/q_target": "target_value", "train/q_pred": "pred_value"}
 
 
-class DDPGHER(nn.Module):
+class DDPGHER(ReplayLearner):
     """DDPG (Lillicrap et al. 2016) + HER (Andrychowicz et al. 2017) with baselines' defaults.
 
     Args:
@@ -144,8 +132,8 @@ class DDPGHER(nn.Module):
             must emit ``desired_goal`` and ``achieved_goal``.
         policy_keys: observation entries the actor and critic read (``desired_goal`` is
             added when missing).
-        task, task_kwargs: the gymnasium task whose ``compute_reward`` relabels rewards.
-        env_name: the env choice, for the error when the env has no goal.
+        reward, env: the algorithm contract's (algorithms/base.py); ``env["task"]`` and
+            ``env["kwargs"]`` name the gymnasium task whose ``compute_reward`` relabels rewards.
         hidden, lr, gamma, polyak, batch_size, buffer_size, replay_k, action_l2, noise_eps,
             random_eps, clip_obs: baselines' HER settings (module docstring).
         clip_return: TD targets clipped to ``[-clip_return, clip_return]`` (baselines:
@@ -158,13 +146,10 @@ class DDPGHER(nn.Module):
 
     Example:
         >>> algo = DDPGHER(observation_spec=env.observation_spec, action_spec=env.action_spec,
-        ...                policy_keys=["observation", "desired_goal"],
-        ...                task="EmpowerRL/FetchPickAndPlace-v0")  # doctest: +SKIP
-        >>> algo.update(reward.apply(collected), reward=reward)  # doctest: +SKIP
+        ...                policy_keys=["observation", "desired_goal"], reward=reward,
+        ...                env={"task": "EmpowerRL/FetchPickAndPlace-v0"})  # doctest: +SKIP
+        >>> algo.update(reward.apply(collected))  # doctest: +SKIP
     """
-
-    #: off-policy: stores batches and recomputes the reward mix on each sample
-    replay = True
 
     def __init__(
         self,
@@ -172,9 +157,8 @@ class DDPGHER(nn.Module):
         observation_spec: Composite,
         action_spec: TensorSpec,
         policy_keys: Sequence[str] = ("observation", GOAL),
-        task: str,
-        task_kwargs: Mapping[str, Any] | None = None,
-        env_name: str = "?",
+        reward=None,
+        env: Mapping[str, Any] | None = None,
         hidden: Sequence[int] = (256, 256, 256),
         lr: float = 1e-3,
         gamma: float = 0.98,
@@ -193,22 +177,24 @@ class DDPGHER(nn.Module):
         reward_update_every: int = 1,
         device: str | torch.device = "cpu",
     ) -> None:
-        super().__init__()
+        super().__init__(reward=reward, env=env, batch_size=batch_size, updates_per_frame=updates_per_frame,
+                         warmup_frames=warmup_frames, reward_update_every=reward_update_every, device=device)
         have = set(observation_spec.keys(True))
         if GOAL not in have or ACHIEVED not in have:
             raise ConfigError(
-                f"algorithm=ddpg_her needs a goal-conditioned env; env={env_name} has no "
+                f"algorithm=ddpg_her needs a goal-conditioned env; env={self.env.get('name', '?')} has no "
                 f"{GOAL}/{ACHIEVED} (choose env=fetch_pick_place)"
             )
+        if "task" not in self.env:
+            raise ConfigError("algorithm=ddpg_her relabels goals with the task's compute_reward: pass "
+                              "env={'task': <gymnasium id>, 'kwargs': {...}} (train.py passes the env config)")
         # goal-conditioned networks: they read the (relabelled) goal whatever policy_keys says
         keys = list(policy_keys) + ([GOAL] if GOAL not in policy_keys else [])
         dims = in_features(observation_spec, keys)
         n_act = action_spec.shape[-1]
         low, high = action_bounds(action_spec)
-        self.batch_size, self.action_l2 = batch_size, action_l2
-        self.updates_per_frame, self.warmup_frames = updates_per_frame, warmup_frames
-        self.target_update_every, self.reward_update_every = target_update_every, reward_update_every
-        self.device = torch.device(device)
+        self.action_l2, self.target_update_every = action_l2, target_update_every
+        self.buffer_size, self.replay_k = buffer_size, replay_k
 
         # one normalizer serves actor and critic: both read the same (relabelled) inputs
         self.input_norm = InputNorm(dims, clip=clip_obs)
@@ -216,16 +202,16 @@ class DDPGHER(nn.Module):
         self.actor = TensorDictSequential(
             self.input_norm,
             TensorDictModule(
-                _ScaledTanh(MLP(in_features=sum(dims.values()), out_features=n_act, num_cells=list(hidden),
-                                activation_class=nn.ReLU), low, high),
+                ActionBox(MLP(in_features=sum(dims.values()), out_features=n_act, num_cells=list(hidden),
+                              activation_class=nn.ReLU), low, high, squash=True),
                 in_keys=normed, out_keys=["action"],
             ),
         ).to(device)
         self.critic = TensorDictSequential(
             self.input_norm,
             TensorDictModule(
-                _ActionScaled(MLP(in_features=sum(dims.values()) + n_act, out_features=1,
-                                  num_cells=list(hidden), activation_class=nn.ReLU), low, high),
+                ActionBox(MLP(in_features=sum(dims.values()) + n_act, out_features=1,
+                              num_cells=list(hidden), activation_class=nn.ReLU), low, high, squash=False),
                 in_keys=[*normed, "action"], out_keys=["state_action_value"],
             ),
         ).to(device)
@@ -242,36 +228,30 @@ class DDPGHER(nn.Module):
                                                          clip=clip_return)
         self.target_updater = SoftUpdate(self.loss, eps=polyak)
         self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=lr)
-        self.task_reward = TaskGoalReward(task, task_kwargs)
-        self.buffer = HERReplayBuffer(
+        self.task_reward = TaskGoalReward(self.env["task"], self.env.get("kwargs"))
+        self.buffer = self.make_buffer()
+
+    def make_buffer(self) -> HERReplayBuffer:
+        return HERReplayBuffer(
             self.task_reward,
-            her_ratio=1 - 1 / (1 + replay_k),
+            her_ratio=1 - 1 / (1 + self.replay_k),
             strategy="future",
             goal_key=GOAL,
             # the goal achieved after acting: baselines' "future" semantics (TORCHRL_NOTES)
             achieved_goal_key=("next", ACHIEVED),
             # relabel r^e; the mix re-adds the intrinsic bonus after relabelling
             reward_key=("next", "extrinsic_reward"),
-            storage=LazyTensorStorage(buffer_size, device=device),
-            batch_size=batch_size,
+            storage=LazyTensorStorage(self.buffer_size, device=self.device),
+            batch_size=self.batch_size,
+            checkpointer=FilledRows(),
         )
-        self.steps = 0
-        self._credit = 0.0  # fractional optimizer steps carried to the next batch
-
-    def get_extra_state(self) -> dict:
-        # the replay buffer is saved beside the checkpoint (checkpoint.save_replay)
-        return {"optimizer": self.optimizer.state_dict(), "steps": self.steps}
-
-    def set_extra_state(self, state: dict) -> None:
-        self.optimizer.load_state_dict(state["optimizer"])
-        self.steps = int(state["steps"])
 
     @torch.no_grad()
     def sync_target_buffers(self) -> None:
         """Copy the online networks' buffers (the input normalizer's statistics) into the
         target networks. TorchRL's ``SoftUpdate`` moves parameters only, so without this the
-        targets kept the normalizer they were built with (count 0, std at its floor: every
-        input clipped to ±5) and TD targets ignored the next state, which is why the first
+        targets kept the normalizer they were built with (never updated: raw inputs clipped
+        to ±5) and TD targets ignored the next state, which is why the first
         HER runs did not learn even FetchReach. Baselines' targets share the normalizer."""
         for name in ("actor_network_params", "value_network_params"):
             source, target = getattr(self.loss, name), getattr(self.loss, f"target_{name}")
@@ -279,38 +259,16 @@ class DDPGHER(nn.Module):
                 if not value.requires_grad:
                     target.get(key).copy_(value)
 
-    def sample(self, reward=None) -> TensorDictBase:
-        """A HER-relabelled batch ``[batch_size]`` with ``reward`` re-mixed by ``reward``'s
-        current networks (the task reward alone when ``reward`` is None)."""
-        sample = self.buffer.sample().to(self.device)
-        if reward is not None:
-            return reward(sample)
-        sample.set(("next", "reward"), sample.get(("next", "extrinsic_reward")).clone())
-        return sample
-
-    def update(self, batch: TensorDictBase, *, reward=None, frames: int = 0) -> dict[str, float]:
-        """Store ``batch`` ``[num_envs, T]`` (whole episodes per env), then
-        ``updates_per_frame * batch.numel()`` DDPG steps on relabelled samples."""
+    def store(self, batch: TensorDictBase) -> TensorDictBase:
+        """Whole episodes per env row; the inputs (and the achieved goals HER substitutes for
+        the desired ones) folded into the normalizer, which the targets then copy."""
         check_whole_episodes(batch)
-        if ("next", "extrinsic_reward") not in batch.keys(True):  # called without a reward pipeline
+        if ("next", "extrinsic_reward") not in batch.keys(True):  # no reward pipeline ran on it
             batch.set(("next", "extrinsic_reward"), batch.get(("next", "reward")).clone())
         flat = storable(batch)
-        # goals: the desired ones and the achieved ones HER substitutes for them
         self.input_norm.update(flat, extra={GOAL: [("next", ACHIEVED)]})
         self.sync_target_buffers()
-        self.buffer.extend(flat)
-        if len(self.buffer) < max(self.warmup_frames, self.batch_size):
-            return {"train/buffer_size": float(len(self.buffer))}
-        self._credit += self.updates_per_frame * batch.numel()
-        n_updates, self._credit = int(self._credit), self._credit - int(self._credit)
-        algo, rewards = Mean(), Mean()
-        for i in range(n_updates):
-            sample = self.sample(reward)
-            if reward is not None and reward.components and i % self.reward_update_every == 0:
-                rewards.add(reward.update(sample, frames=frames))
-            algo.add(self.step(sample))
-        return {**algo.means(), **rewards.means(),
-                "train/buffer_size": float(len(self.buffer)), "train/updates": float(n_updates)}
+        return flat
 
     def step(self, sample: TensorDictBase) -> dict[str, float]:
         """One DDPG step on ``sample`` ``[batch_size]``: critic TD(0) loss on
@@ -330,16 +288,3 @@ class DDPGHER(nn.Module):
         out["loss/action_l2"] = float(l2.detach())
         return out
 
-
-class _ActionScaled(nn.Module):
-    """The critic's MLP on (normalized inputs, action / max_u): actions enter in [-1, 1]."""
-
-    def __init__(self, mlp: nn.Module, low: torch.Tensor, high: torch.Tensor) -> None:
-        super().__init__()
-        self.mlp = mlp
-        self.register_buffer("mid", ((high + low) / 2).float())
-        self.register_buffer("half_range", ((high - low) / 2).float())
-
-    def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
-        *obs, action = inputs
-        return self.mlp(*obs, (action - self.mid) / self.half_range)

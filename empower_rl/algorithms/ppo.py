@@ -8,22 +8,20 @@ Policy and value networks are MLPs with (128, 64, 32) hidden units; gamma 0.99, 
 
 from __future__ import annotations
 
-import math
-from collections.abc import Sequence
-from typing import Literal
+from collections.abc import Mapping, Sequence
+from typing import Any, Literal
 
 import torch
 from tensordict import TensorDictBase
-from tensordict.nn import NormalParamExtractor, TensorDictModule, TensorDictSequential
-from tensordict.nn.distributions import AddStateIndependentNormalScale
+from tensordict.nn import TensorDictSequential
 from torch import nn
 from torchrl.data import Composite, TensorSpec
-from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
+from torchrl.modules import MLP, ValueOperator
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-from empower_rl.algorithms.replay import InputNorm, in_features
-from empower_rl.nets import output_layer
+from empower_rl.algorithms.base import Algorithm
+from empower_rl.nets import InputNorm, in_features, tanh_normal_actor
 
 
 # metric name -> ClipPPOLoss output key
@@ -37,12 +35,14 @@ _LOGGED = {
 }
 
 
-class PPO(nn.Module):
+class PPO(Algorithm):
     """Clipped PPO (Schulman et al. 2017) over batches ``[num_envs, T]`` from a collector.
 
     Args:
         observation_spec, action_spec: the env's specs (shapes are read from them).
         policy_keys: observation entries concatenated as the actor's and critic's input.
+        reward, env: the algorithm contract's (algorithms/base.py); PPO trains the reward
+            networks on each collected batch, before its own epochs (``reward_data="batch"``).
         hidden: hidden units of both MLPs.
         lr, gamma, lmbda, clip_epsilon: the paper's PPO settings.
         epochs, minibatch_size: passes over each batch and SGD minibatch size.
@@ -69,12 +69,17 @@ class PPO(nn.Module):
         >>> ppo.update(env.rollout(50, ppo.policy))  # doctest: +SKIP
     """
 
+    #: on-policy: the reward networks train on each collected batch as the trainer mixed it
+    reward_data = "batch"
+
     def __init__(
         self,
         *,
         observation_spec: Composite,
         action_spec: TensorSpec,
         policy_keys: Sequence[str] = ("observation",),
+        reward=None,
+        env: Mapping[str, Any] | None = None,
         hidden: Sequence[int] = (128, 64, 32),
         lr: float = 2e-4,
         gamma: float = 0.99,
@@ -91,43 +96,18 @@ class PPO(nn.Module):
         policy_head_gain: float | None = None,
         device: str | torch.device = "cpu",
     ) -> None:
-        super().__init__()
+        super().__init__(reward=reward, env=env)
         keys = list(policy_keys)
         n_in = sum(in_features(observation_spec, keys).values())
-        n_act = action_spec.shape[-1]
         self.epochs, self.minibatch_size, self.max_grad_norm = epochs, minibatch_size, max_grad_norm
-
-        if scale not in ("state", "param"):
-            raise ValueError(f"algorithm.scale={scale!r}: choose one of state, param")
         self.input_norm = InputNorm(in_features(observation_spec, keys)) if obs_norm else None
         net_keys = self.input_norm.out_keys if obs_norm else keys
         # torchrl's MLP concatenates its inputs, so several policy keys need no glue
-        if scale == "state":
-            head = TensorDictModule(NormalParamExtractor(), in_keys=["policy_params"], out_keys=["loc", "scale"])
-        else:
-            head = TensorDictModule(
-                AddStateIndependentNormalScale(n_act, init_value=math.log(scale_init)),
-                in_keys=["policy_params"], out_keys=["loc", "scale"],
-            )
-        n_out = 2 * n_act if scale == "state" else n_act
-        actor_mlp = MLP(in_features=n_in, out_features=n_out, num_cells=list(hidden))
-        if policy_head_gain is not None:
-            last = output_layer(actor_mlp)
-            nn.init.orthogonal_(last.weight, gain=policy_head_gain)
-            nn.init.zeros_(last.bias)
-        actor_net = TensorDictSequential(
-            *([self.input_norm] if obs_norm else []),
-            TensorDictModule(actor_mlp, in_keys=net_keys, out_keys=["policy_params"]),
-            head,
+        self.policy = tanh_normal_actor(
+            in_keys=net_keys, n_in=n_in, action_spec=action_spec, hidden=hidden, scale=scale,
+            scale_init=scale_init, head_gain=policy_head_gain, first=[self.input_norm] if obs_norm else [],
+            device=device,
         )
-        self.policy = ProbabilisticActor(
-            actor_net,
-            in_keys=["loc", "scale"],
-            spec=action_spec,
-            distribution_class=TanhNormal,
-            distribution_kwargs={"low": action_spec.space.low, "high": action_spec.space.high},
-            return_log_prob=True,
-        ).to(device)
         critic = ValueOperator(MLP(in_features=n_in, out_features=1, num_cells=list(hidden)), in_keys=net_keys)
         # the critic reads the same normalizer (one set of statistics, synced with the policy)
         self.critic = (TensorDictSequential(self.input_norm, critic) if obs_norm else critic).to(device)
@@ -149,12 +129,10 @@ class PPO(nn.Module):
     def set_extra_state(self, state: dict) -> None:
         self.optimizer.load_state_dict(state["optimizer"])
 
-    #: on-policy: trains on each collected batch as the trainer mixed it (no replay buffer)
-    replay = False
-
-    def update(self, batch: TensorDictBase, *, reward=None, frames: int = 0) -> dict[str, float]:
-        """PPO epochs over one collected batch ``[num_envs, T]``; returns mean losses.
-        ``reward``/``frames`` are the replay algorithms' (rewards are already in ``batch``)."""
+    def update(self, batch: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
+        """The reward networks' update on ``batch`` ``[num_envs, T]`` (its rewards already
+        mixed by the trainer), then PPO epochs over it; returns mean losses."""
+        out = self.update_reward(batch, frames=frames)
         with torch.no_grad():
             self.advantage(batch)
         flat = batch.reshape(-1)
@@ -175,7 +153,7 @@ class PPO(nn.Module):
                 steps += 1
         if self.input_norm is not None:
             self.input_norm.update(flat)  # for the next batch's collection and update
-        out = {name: value / steps for name, value in sums.items()}
+        out.update({name: value / steps for name, value in sums.items()})
         out["train/action_scale"] = float(batch.get("scale").mean()) if "scale" in batch.keys() else float("nan")
         # actions pinned at the bounds: a TanhNormal entropy estimate far below zero means this
         out["train/action_saturated"] = float((batch.get("action").abs() > 0.99).float().mean())

@@ -1,32 +1,44 @@
-"""Pieces the replay algorithms (SAC, DDPG+HER) share: input normalization and batch checks.
+"""The replay learner: what SAC and DDPG+HER share, written once.
 
-The collector hands over batches ``[num_envs, T]`` (envs first, then time); a replay buffer
-wants a 1-D storage of transitions ``[num_envs * T]`` in which each env's steps stay
-contiguous (``batch.reshape(-1)``), so episodes stay whole for HER.
+:class:`ReplayLearner` owns the replay buffer, the warm-up, the update-per-frame credit, the
+sampling loop, the replay-time reward recomputation and the reward networks' training on the
+samples (``reward_data = "replay"``, algorithms/base.py). Per collected batch::
+
+    store        batch [num_envs, T] -> transitions [num_envs * T] in a 1-D storage, each
+                 env's steps contiguous (``batch.reshape(-1)``), so episodes stay whole (HER)
+    warm-up      nothing more until the buffer holds max(warmup_frames, batch_size)
+    credit       updates_per_frame * frames optimizer steps (fractions carried over)
+    each step    sample [batch_size] -> rewards recomputed by the current networks (one
+                 path: ``recompute``) -> every reward_update_every-th sample trains the
+                 reward networks -> ``step(sample)``, the algorithm's own losses
+
+A subclass supplies the buffer (``make_buffer``) and ``step``, and may adjust what is stored
+(``store``: HER checks whole episodes and folds the inputs into its normalizer).
+
+Replay-time rewards (the paper's off-policy section, Figure 4): the reward pipeline
+(``Compose(<intrinsic rewards>, RewardMix)``) runs the contract's ``forward`` path on every
+sample, so it carries fresh ``("next", "intrinsic", <name>)`` values and a re-mixed
+``("next", "reward")`` = r^e + β r^i. ``RewardMix`` reads the stored
+``("next", "extrinsic_reward")`` (relabelled by HER before this), so re-mixing is idempotent
+and an intrinsic bonus is never added before relabelling; the mix's running statistics are
+left alone (they update on collected batches only, in ``RewardModule.apply``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import abc
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
 
 import torch
-from tensordict import TensorDictBase
-from tensordict.nn import TensorDictModuleBase
-from torch import nn
-from torchrl.data import Composite
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import ReplayBuffer
+from torchrl.data.replay_buffers.checkpointers import StorageCheckpointerBase
 
+from empower_rl.algorithms.base import Algorithm
 from empower_rl.config import ConfigError
-
-
-def in_features(observation_spec: Composite, keys: Sequence[str]) -> dict[str, int]:
-    """Feature size of each of ``keys`` (the env's ``policy_keys``), or a one-line error."""
-    missing = [k for k in keys if k not in observation_spec.keys(True)]
-    if missing:
-        raise ConfigError(
-            f"env.policy_keys: {missing} not in the env's observation; it has "
-            f"{sorted(str(k) for k in observation_spec.keys())}"
-        )
-    return {k: observation_spec[k].shape[-1] for k in keys}
 
 
 def storable(batch: TensorDictBase) -> TensorDictBase:
@@ -49,66 +61,26 @@ def check_whole_episodes(batch: TensorDictBase) -> None:
         )
 
 
-class RunningNorm(nn.Module):
-    """Per-feature running mean and std of one input, applied as ``clip((x - μ) / σ, ±clip)``.
+class FilledRows(StorageCheckpointerBase):
+    """The storage checkpointer of our replay buffers (``ReplayBuffer(checkpointer=...)``):
+    ``buffer.dumps/loads`` keep their writer (cursor, write count) and sampler state, and the
+    storage's filled rows are written as a memory-mapped TensorDict and set back at the same
+    indices. TorchRL's ``TensorStorageCheckpointer`` writes the whole capacity instead: 199 MB
+    for 3,000 transitions of 50 floats in a 1M-transition buffer (measured here)."""
 
-    The statistics are buffers updated in place (so the collector's shared-memory weight
-    sync carries them to the workers) and only when :meth:`update` is called: the trainer
-    folds in each collected batch, never the networks' forward passes. σ is floored at
-    ``eps`` as in OpenAI baselines' HER normalizer (Andrychowicz et al. 2017).
+    def dumps(self, storage, path) -> None:
+        path = Path(path)
+        path.mkdir(exist_ok=True)
+        n = len(storage)
+        if n:
+            storage.get(torch.arange(n)).memmap(path / "rows")
+        (path / "rows.json").write_text(json.dumps({"len": n}))
 
-    Shapes: ``update(x)`` with ``x`` ``[*B, D]``; ``forward(x)`` ``[*B, D] -> [*B, D]``.
-    """
-
-    def __init__(self, dim: int, *, clip: float = 5.0, eps: float = 1e-2) -> None:
-        super().__init__()
-        self.clip, self.eps = clip, eps
-        self.register_buffer("count", torch.zeros(()))
-        self.register_buffer("total", torch.zeros(dim))
-        self.register_buffer("total_sq", torch.zeros(dim))
-
-    @torch.no_grad()
-    def update(self, x: torch.Tensor) -> None:
-        x = x.reshape(-1, x.shape[-1]).float()
-        self.count.add_(x.shape[0])
-        self.total.add_(x.sum(0))
-        self.total_sq.add_(x.pow(2).sum(0))
-
-    def stats(self) -> tuple[torch.Tensor, torch.Tensor]:
-        n = self.count.clamp(min=1.0)
-        mean = self.total / n
-        var = (self.total_sq / n - mean.pow(2)).clamp(min=0.0)
-        return mean, var.sqrt().clamp(min=self.eps)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        mean, std = self.stats()
-        return ((x - mean) / std).clamp(-self.clip, self.clip)
-
-
-class InputNorm(TensorDictModuleBase):
-    """Normalizes each of ``keys`` into ``<key>_norm`` with its own :class:`RunningNorm`.
-
-    Sits first in the actor and the critics, so a relabelled HER goal is normalized after
-    relabelling (a replay-buffer transform would normalize the stale goal, TORCHRL_NOTES).
-    """
-
-    def __init__(self, dims: dict[str, int], *, clip: float = 5.0) -> None:
-        super().__init__()
-        self.in_keys = list(dims)
-        self.out_keys = [f"{k}_norm" for k in dims]
-        self.norms = nn.ModuleDict({k: RunningNorm(d, clip=clip) for k, d in dims.items()})
-
-    def update(self, batch: TensorDictBase, *, extra: dict[str, Sequence] | None = None) -> None:
-        """Fold ``batch[key]`` (and ``batch[k]`` for each ``k`` in ``extra[key]``) into the
-        statistics of each input."""
-        for key, norm in self.norms.items():
-            values = [batch.get(key)] + [batch.get(k) for k in (extra or {}).get(key, ())]
-            norm.update(torch.cat([v.reshape(-1, v.shape[-1]) for v in values]))
-
-    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        for key, out in zip(self.in_keys, self.out_keys):
-            tensordict.set(out, self.norms[key](tensordict.get(key)))
-        return tensordict
+    def loads(self, storage, path) -> None:
+        path = Path(path)
+        n = json.loads((path / "rows.json").read_text())["len"]
+        if n:
+            storage.set(torch.arange(n), TensorDict.load_memmap(path / "rows").clone())
 
 
 class Mean:
@@ -125,3 +97,85 @@ class Mean:
 
     def means(self) -> dict[str, float]:
         return {key: value / self.counts[key] for key, value in self.sums.items()}
+
+
+class ReplayLearner(Algorithm):
+    """Base of the replay algorithms (module docstring).
+
+    Args:
+        reward, env: the contract's (algorithms/base.py).
+        batch_size: transitions per sample.
+        updates_per_frame: optimizer steps per collected frame (update-to-data ratio).
+        warmup_frames: frames stored before the first update (at least ``batch_size``).
+        reward_update_every: train the reward networks on every k-th sample.
+        device: where samples and networks live.
+
+    A subclass sets ``self.policy`` and ``self.optimizer`` and implements :meth:`make_buffer`
+    and :meth:`step`.
+    """
+
+    reward_data = "replay"
+
+    def __init__(self, *, reward=None, env: Mapping[str, Any] | None = None, batch_size: int = 256,
+                 updates_per_frame: float = 0.25, warmup_frames: int = 0, reward_update_every: int = 1,
+                 device: str | torch.device = "cpu") -> None:
+        super().__init__(reward=reward, env=env)
+        self.batch_size, self.updates_per_frame = batch_size, updates_per_frame
+        self.warmup_frames, self.reward_update_every = warmup_frames, reward_update_every
+        self.device = torch.device(device)
+        self.steps = 0  # optimizer steps taken
+        self._credit = 0.0  # fractional optimizer steps carried to the next batch
+
+    @abc.abstractmethod
+    def make_buffer(self) -> ReplayBuffer:
+        """The replay buffer (1-D storage, ``batch_size`` samples); called by the subclass."""
+
+    @abc.abstractmethod
+    def step(self, sample: TensorDictBase) -> dict[str, float]:
+        """One optimizer step of the algorithm's own losses on ``sample`` ``[batch_size]``."""
+
+    def store(self, batch: TensorDictBase) -> TensorDictBase:
+        """What a collected batch ``[num_envs, T]`` puts in the buffer: its transitions."""
+        return storable(batch)
+
+    def recompute(self, sample: TensorDictBase) -> TensorDictBase:
+        """The one replay-time reward path: ``reward`` re-runs on ``sample`` with the current
+        networks; without a pipeline the (relabelled) task reward is the reward."""
+        if self.reward is not None:
+            return self.reward(sample)
+        if ("next", "extrinsic_reward") in sample.keys(True):
+            sample.set(("next", "reward"), sample.get(("next", "extrinsic_reward")).clone())
+        return sample
+
+    def sample(self, *, return_info: bool = False):
+        """A sample ``[batch_size]`` with recomputed rewards (and the buffer's info: indices)."""
+        sample, info = self.buffer.sample(return_info=True)
+        sample = self.recompute(sample.to(self.device))
+        return (sample, info) if return_info else sample
+
+    def update(self, batch: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
+        """Store ``batch`` ``[num_envs, T]``; then ``updates_per_frame * batch.numel()`` steps,
+        each on a fresh sample whose rewards the current networks recompute, the reward
+        networks training on every ``reward_update_every``-th of them."""
+        self.buffer.extend(self.store(batch))
+        if len(self.buffer) < max(self.warmup_frames, self.batch_size):
+            return {"train/buffer_size": float(len(self.buffer))}
+        self._credit += self.updates_per_frame * batch.numel()
+        n_updates, self._credit = int(self._credit), self._credit - int(self._credit)
+        algo, rewards = Mean(), Mean()
+        for i in range(n_updates):
+            sample = self.sample()
+            if i % self.reward_update_every == 0:
+                rewards.add(self.update_reward(sample, frames=frames))
+            algo.add(self.step(sample))
+        return {**algo.means(), **rewards.means(),
+                "train/buffer_size": float(len(self.buffer)), "train/updates": float(n_updates)}
+
+    def get_extra_state(self) -> dict:
+        # the replay buffer is saved beside the checkpoint (checkpoint.save_replay)
+        return {"optimizer": self.optimizer.state_dict(), "steps": self.steps, "credit": self._credit}
+
+    def set_extra_state(self, state: dict) -> None:
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.steps = int(state["steps"])
+        self._credit = float(state.get("credit", 0.0))

@@ -40,7 +40,7 @@ from torch import nn
 from torchrl.data import Composite, Unbounded
 from torchrl.envs import Transform
 
-from empower_rl.rewards.normalize import RunningNorm
+from empower_rl.moments import RunningMoments
 
 
 AVERAGES = ("step", "batch")  # adaptive.average: over the envs of each time step (the paper), or the batch
@@ -53,7 +53,9 @@ class RewardMix(Transform):
         names: the intrinsic components to mix, by their ``name``.
         beta: scale of the intrinsic reward in ``reward = r^e + beta * r^i``.
         weights: constant weight per component (default 1 each).
-        normalize: divide each component by its running std (see ``normalize.py``).
+        normalize: divide each component by its running std (pooled over every step and
+            env of the collected batches; the mean is not subtracted, so a positive reward
+            stays positive and keeps its ordering: ``RunningMoments(center=False, unbiased=True)``).
         adaptive: ``{"icm": <name>, "empowerment": <name>, "threshold": 0.12, "slope": 200,
             "average": "step"}`` for the paper's adaptive weights (the two names' constant
             weights are ignored); ``average: batch`` averages ICM over the whole batch.
@@ -86,7 +88,7 @@ class RewardMix(Transform):
         self.beta = beta
         self.weights = {n: float((weights or {}).get(n, 1.0)) for n in self.names}
         self.normalize = normalize
-        self.norms = nn.ModuleDict({n: RunningNorm() for n in self.names})
+        self.norms = nn.ModuleDict({n: RunningMoments(center=False, unbiased=True) for n in self.names})
         #: set by the trainer: fold each batch into the running statistics
         self.update_stats = False
 
@@ -102,7 +104,7 @@ class RewardMix(Transform):
             raw = next_td.get(("intrinsic", name)).reshape(extrinsic.shape)
             if self.update_stats:
                 self.norms[name].update(raw)
-            value = self.norms[name].normalize(raw) if self.normalize else raw
+            value = self.norms[name](raw) if self.normalize else raw
             next_td.set(("intrinsic", f"{name}_norm"), value.reshape(raw.shape[: next_td.ndim]))
             intrinsic = intrinsic + weights[name] * value
         next_td.set("intrinsic_reward", intrinsic)
