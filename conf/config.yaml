@@ -8,8 +8,13 @@ defaults:
   - logger: wandb         # CSV is always written; wandb runs offline
   - collector: default
   - method: null          # an algorithm + reward pair that a figure compares as one curve (fig3e)
+  - debug: null           # debug=tiny: every piece once, in seconds, any algorithm (conf/debug/tiny.yaml)
   - _self_
   - experiment: null      # a named run or sweep: experiment=smoke, experiment=<figure>
+  # the debug choice's settings for this algorithm, after the experiment so that they win over
+  # a figure's budget (Hydra only resolves a choice in this file's own defaults, and a group
+  # must come before the experiment that overrides it: experiment=smoke picks debug=tiny)
+  - optional debug/algorithm@_global_: ${debug}_${algorithm}
 
 seed: 0                   # env resets, network init and action sampling
 device: cpu               # where the networks train (collector envs always step on CPU)

@@ -55,17 +55,7 @@ def make_cfg():
     return _make
 
 
-# every pipeline piece once, in a few seconds: 2 workers x 1 env, 2 batches of 50 frames
-TINY = (
-    "logger=csv",
-    "progress=false",
-    "collector.num_envs=2",
-    "collector.num_workers=2",
-    "collector.frames_per_batch=100",
-    "collector.total_frames=200",
-    "algorithm.epochs=1",
-    "algorithm.minibatch_size=50",
-    "checkpoint_every_frames=100",
-    "evaluation.every_frames=200",
-    "evaluation.episodes=2",
-)
+# every pipeline piece once, in a few seconds, with any algorithm and experiment: debug=tiny
+# (conf/debug/tiny.yaml: 2 workers x 1 env, 2 batches of 50 frames, checkpoints at 100 and 200,
+# an evaluation at 200), logged to CSV only
+TINY = ("debug=tiny", "logger=csv", "progress=false")

@@ -152,8 +152,7 @@ def test_resume_auto_over_a_run_of_another_kind_is_refused(saved, tmp_path):
 
 def shipped_configs() -> list[list[str]]:
     """One config per option of each group, with the pairing it needs to run."""
-    pairs = {"algorithm=ddpg_her": ["env=fetch_pick_place", "reward=none"],
-             "experiment=smoke_offpolicy": ["algorithm=sac"]}
+    pairs = {"algorithm=ddpg_her": ["env=fetch_pick_place", "reward=none"]}
     groups = sorted(p.name for p in CONF.iterdir() if p.is_dir())
     return [[f"{g}={o}", *pairs.get(f"{g}={o}", [])] for g in groups for o in group_options(g)]
 

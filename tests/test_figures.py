@@ -16,7 +16,6 @@ from empower_rl.train import run
 from .conftest import CONF, ROOT, TINY
 
 FIGURES = sorted(p.stem for p in (CONF / "experiment").glob("fig*.yaml"))
-TINY_ANY_ALGORITHM = tuple(o for o in TINY if not o.startswith("algorithm."))  # PPO's keys: not SAC's
 
 
 def test_every_figure_of_the_paper_has_a_file():
@@ -107,7 +106,7 @@ def test_a_sweep_into_a_directory_that_holds_its_runs_is_refused_with_resume_nul
 @pytest.mark.slow
 @pytest.mark.parametrize("figure", FIGURES)
 def test_each_algorithm_of_a_figure_trains_at_a_tiny_budget(figure, tmp_path):
-    jobs = sweep_jobs([f"experiment={figure}", "seed=0", *TINY_ANY_ALGORITHM])
+    jobs = sweep_jobs([f"experiment={figure}", "seed=0", *TINY])
     first = {}
     for job in jobs:
         first.setdefault(job.hydra.runtime.choices.algorithm, job)
@@ -121,7 +120,7 @@ def test_each_algorithm_of_a_figure_trains_at_a_tiny_budget(figure, tmp_path):
 @pytest.mark.slow
 def test_a_figure_sweep_from_the_command_line_plots(tmp_path):
     sweep = tmp_path / "fig3a_box"
-    result = train("-m", "experiment=fig3a_box", "reward=none,icm", "seed=0", *TINY_ANY_ALGORITHM,
+    result = train("-m", "experiment=fig3a_box", "reward=none,icm", "seed=0", *TINY,
                    f"hydra.sweep.dir={sweep}")
     assert result.returncode == 0, result.stderr[-2000:]
     plotted = subprocess.run([sys.executable, "-m", "empower_rl.analysis.plot", str(sweep), "--metric",

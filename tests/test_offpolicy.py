@@ -21,11 +21,6 @@ from .conftest import CONF, TINY
 PICK_PLACE = OmegaConf.to_container(OmegaConf.load(CONF / "env" / "fetch_pick_place.yaml"))
 STEPS = 50  # one Fetch episode
 
-# conftest's TINY less its PPO knobs, plus buffers small enough to train within two batches
-TINY_OFF = tuple(o for o in TINY if not o.startswith("algorithm.")) + (
-    "algorithm.batch_size=32", "algorithm.warmup_frames=100",
-)
-
 
 def algorithm(make_cfg, option: str, env, *overrides: str):
     cfg = make_cfg(f"algorithm={option}", "env=fetch_pick_place", *overrides)
@@ -159,7 +154,7 @@ def test_exploration_noise_only_while_collecting(make_cfg, env):
 
 
 def test_ddpg_her_on_an_env_without_a_goal_names_both_choices(make_cfg, tmp_path):
-    cfg = make_cfg(*TINY_OFF, "algorithm=ddpg_her", "env=fetch_box")
+    cfg = make_cfg(*TINY, "algorithm=ddpg_her", "env=fetch_box")
     with pytest.raises(ConfigError, match="algorithm=ddpg_her.*env=fetch_box"):
         run(cfg, run_dir=tmp_path)
     assert not any(tmp_path.iterdir())  # nothing written
@@ -188,7 +183,7 @@ SMOKE = [("sac", "none", "fetch_sphere"), ("sac", "icm", "fetch_sphere"),
 @pytest.mark.slow
 @pytest.mark.parametrize("option,reward,env_name", SMOKE, ids=lambda x: str(x))
 def test_tiny_offpolicy_run(make_cfg, tmp_path, option, reward, env_name):
-    cfg = make_cfg(*TINY_OFF, f"algorithm={option}", f"reward={reward}", f"env={env_name}",
+    cfg = make_cfg(*TINY, f"algorithm={option}", f"reward={reward}", f"env={env_name}",
                    "collector.total_frames=300", "evaluation.every_frames=300")
     metrics = run(cfg, run_dir=tmp_path)
     assert 0.0 <= metrics["eval/success_rate"] <= 1.0
@@ -307,10 +302,10 @@ def test_replay_round_trips_oldest_first_even_after_wrapping(make_cfg, env, tmp_
 
 @pytest.mark.slow
 def test_resumed_offpolicy_run_keeps_its_replay_buffer(make_cfg, tmp_path):
-    first = make_cfg(*TINY_OFF, "algorithm=sac", "env=fetch_sphere", "collector.total_frames=200")
+    first = make_cfg(*TINY, "algorithm=sac", "env=fetch_sphere", "collector.total_frames=200")
     run(first, run_dir=tmp_path)
     assert (tmp_path / "checkpoints" / "replay" / "frames").read_text() == "200"
-    more = make_cfg(*TINY_OFF, "algorithm=sac", "env=fetch_sphere", "collector.total_frames=300",
+    more = make_cfg(*TINY, "algorithm=sac", "env=fetch_sphere", "collector.total_frames=300",
                     f"resume={tmp_path}")
     run(more, run_dir=tmp_path)
     sizes = dict((int(s), float(v)) for s, v in (r.split(",") for r in

@@ -11,7 +11,7 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from empower_rl import checkpoint
-from empower_rl.config import ConfigError, preflight
+from empower_rl.config import ConfigError, group_options, preflight
 from empower_rl.train import run
 
 from .conftest import CONF, ROOT, TINY
@@ -170,11 +170,28 @@ def test_figure3e_her_sweeps_ten_seeds_with_the_papers_her_setup():
 
 
 def test_an_experiment_setting_the_algorithm_lacks_gets_one_line(tmp_path):
-    """experiment=smoke sets PPO's epochs; with algorithm=sac that is named, not a traceback."""
+    """An experiment file that sets PPO's epochs, run with algorithm=sac: named, not a traceback."""
+    import shutil
+
+    conf = tmp_path / "conf"
+    shutil.copytree(CONF, conf)
+    (conf / "experiment" / "ppo_knobs.yaml").write_text("# @package _global_\nalgorithm:\n  epochs: 2\n")
     with pytest.raises(ConfigError) as err:
-        preflight(["experiment=smoke", "algorithm=sac", f"hydra.run.dir={tmp_path / 'run'}"])
+        preflight(["experiment=ppo_knobs", "algorithm=sac", f"hydra.run.dir={tmp_path / 'run'}"], conf_dir=conf)
     message = str(err.value)
     assert message.startswith("algorithm.epochs: not a setting of algorithm=sac, which accepts hidden, lr")
-    assert "(experiment=smoke is selected)" in message and "\n" not in message
-    preflight(["experiment=smoke_offpolicy", "algorithm=sac", f"hydra.run.dir={tmp_path / 'ok'}"])
+    assert "(experiment=ppo_knobs is selected)" in message and "\n" not in message
     assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("algorithm", group_options("algorithm"))
+def test_smoke_takes_every_algorithm_with_its_own_small_settings(algorithm, tmp_path):
+    """experiment=smoke (debug=tiny) passes with each algorithm, and sets that algorithm's own
+    small knobs (conf/debug/algorithm/tiny_<algorithm>.yaml), never another's."""
+    preflight(["experiment=smoke", f"algorithm={algorithm}", f"hydra.run.dir={tmp_path / 'run'}"])
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        full = compose("config", overrides=[f"algorithm={algorithm}"])
+        smoke = compose("config", overrides=["experiment=smoke", f"algorithm={algorithm}"])
+    changed = {k for k in full.algorithm if full.algorithm[k] != smoke.algorithm[k]}
+    assert changed and set(smoke.algorithm) == set(full.algorithm), changed
+    assert smoke.collector.total_frames < full.collector.total_frames
