@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from hydra.utils import instantiate
+from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 
@@ -67,8 +67,9 @@ def episode_metrics(batch: TensorDictBase, success_key: str | None) -> dict[str,
 
 
 def bound_used(cfg: DictConfig) -> bool:
-    """Whether the reward reads ``bound`` (its config interpolates ``${bound}``)."""
-    return "${bound}" in OmegaConf.to_yaml(cfg.reward, resolve=False)
+    """Whether a component of the reward reads ``bound`` (its class declares
+    :attr:`~empower_rl.rewards.IntrinsicReward.reads_bound`)."""
+    return any(get_class(c._target_).reads_bound for c in (cfg.reward.get("components") or {}).values())
 
 
 def run_identity(cfg: DictConfig) -> tuple[str, str, list[str]]:

@@ -102,6 +102,17 @@ def test_a_bound_no_reward_reads_is_recorded_as_unused(make_cfg, reward, used):
     assert bound_used(make_cfg(f"reward={reward}", "bound=vlb")) is used
 
 
+@pytest.mark.parametrize("reward", group_options("reward"))
+def test_a_reward_declares_reading_the_bound_exactly_when_the_bound_changes_it(make_cfg, reward):
+    """``bound_used`` reads the components' classes (``reads_bound``); held against the config
+    itself: the resolved reward differs between bounds exactly when it is declared."""
+    from empower_rl.train import bound_used
+
+    by_bound = {str(OmegaConf.to_container(make_cfg(f"reward={reward}", f"bound={b}").reward, resolve=True))
+                for b in group_options("bound")}
+    assert bound_used(make_cfg(f"reward={reward}")) is (len(by_bound) > 1)
+
+
 def test_env_picks_the_papers_bound_unless_the_command_line_does(make_cfg):
     assert make_cfg("env=pr2_box").bound._target_.endswith("VLBBound")
     assert make_cfg("env=fetch_box").bound._target_.endswith("JSDBound")

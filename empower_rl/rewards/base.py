@@ -18,6 +18,7 @@ env's observation spec; :meth:`loss` trains its networks and returns named losse
 from __future__ import annotations
 
 import abc
+from typing import ClassVar
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -51,6 +52,9 @@ class IntrinsicReward(Transform, abc.ABC):
 
     #: the name under ``("next", "intrinsic")`` and in logged metrics
     name: str = "intrinsic"
+    #: whether it reads the MI bound chosen with ``bound=`` (its config passes ``bound: ${bound}``):
+    #: a run names the bound in its W&B group only when a component reads it
+    reads_bound: ClassVar[bool] = False
 
     def __init__(
         self, *, name: str | None = None, lr: float = 1e-3, epochs: int = 1, minibatch_size: int | None = None

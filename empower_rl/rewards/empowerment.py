@@ -55,6 +55,7 @@ class EmpowermentReward(IntrinsicReward):
     """
 
     name = "empowerment"
+    reads_bound = True
 
     def __init__(
         self,
