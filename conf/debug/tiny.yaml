@@ -1,3 +1,4 @@
+# @package _global_
 # debug=tiny: every piece of a run once, in seconds (2 envs, 2 batches of 50 steps, a checkpoint
 # at each batch, an evaluation at the end), with any algorithm, env and experiment: the tests'
 # budget, and what experiment=smoke picks.
