@@ -1,14 +1,7 @@
 # Fetch lifting a 0.05 m cube (Figure 2a); reward 50 (h - 0.01) while the gripper centre is within 0.01 m of its centre.
-# The paper's best bound on Fetch is JSD: the default here; bound=... on the command line wins.
 defaults:
-  - override /bound@_global_.bound: jsd   # needs bound before env in conf/config.yaml's defaults
+  - base/fetch_lift@_here_
+  - _self_
 
 name: fetch_box
 task: EmpowerRL/FetchBox-v0
-num_envs: 60              # the paper's parallel Fetch envs
-max_episode_steps: 50
-kwargs: {}                # constructor keywords of the task (reward_scale, height_threshold, ...)
-policy_keys: [observation]   # what the policy and critic read
-info_keys: [is_success, object_height, grasp, contact]
-success_key: is_success
-goal_conditioned: false

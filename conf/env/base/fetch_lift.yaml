@@ -1,0 +1,16 @@
+# What the Fetch lifting tasks (fetch_box, fetch_cylinder, fetch_sphere) share; each env file
+# lists this first and says only its name, task and what else differs. (A folder of its own,
+# so that it is no env= choice.)
+# The paper's best bound on Fetch is JSD: the default here; bound=... on the command line wins.
+defaults:
+  - override /bound@_global_.bound: jsd   # needs bound before env in conf/config.yaml's defaults
+
+name: ???                 # the env file's name
+task: ???                 # its registered task (envs/registry.py)
+num_envs: 60              # the paper's parallel Fetch envs
+max_episode_steps: 50
+kwargs: {}                # constructor keywords of the task (reward_scale, height_threshold, ...)
+policy_keys: [observation]   # what the policy and critic read
+info_keys: [is_success, object_height, grasp, contact]
+success_key: is_success
+goal_conditioned: false
