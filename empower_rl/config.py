@@ -143,10 +143,22 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("*zero_init", BOOL),
     ("*.obs_norm", BOOL),
     ("*.normalize", BOOL),
-    ("env.goal_conditioned", BOOL),
     ("progress", BOOL),
     ("checkpoint_replay", BOOL),
 )
+
+#: every setting of a conf/env file, and the code that reads it (validate refuses any other
+#: ``env.`` key; tests/test_contracts.py holds every file to this list)
+ENV_SETTINGS = {
+    "name": "run names, W&B groups and errors (train.run_identity)",
+    "task": "the registered gymnasium id that envs.make_env builds",
+    "num_envs": "collector.num_envs (conf/collector/default.yaml)",
+    "max_episode_steps": "gymnasium's TimeLimit in envs.make_env, and the evaluator's episode length",
+    "kwargs": "the task's constructor keywords (envs.make_env)",
+    "policy_keys": "what the algorithm's actor and critic read (train.build_pieces)",
+    "info_keys": "the task's info entries read into each step's TensorDict (envs.make_env)",
+    "success_key": "the info entry behind train/ and eval/success_rate",
+}
 
 RESUME_AUTO = "auto"  # resume=auto: this run dir's own checkpoint if it has one (not a path)
 
@@ -271,6 +283,9 @@ def validate(cfg: DictConfig) -> None:
     """Check the values no schema can: names, ranges, budgets, divisibility, the device,
     resume paths. Names come first: a misspelt key is the likelier mistake."""
     check_top_level(cfg)
+    unknown = [k for k in cfg.env if k not in ENV_SETTINGS]
+    if unknown:
+        raise ConfigError(f"env.{unknown[0]}: not a setting of an env; an env takes {', '.join(ENV_SETTINGS)}")
     for path, _ in target_nodes(cfg):
         check_settings(cfg, path)
     check_values(cfg)

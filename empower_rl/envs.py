@@ -71,7 +71,9 @@ def make_env(
     # ~25% more frames/s than a SerialEnv of GymEnvs here. Autoreset is DISABLED, the mode
     # TorchRL prefers: it resets the finished sub-envs itself, keeping "next" the true
     # last observation of each episode.
-    make_one = functools.partial(gym.make, env_cfg["task"], **dict(env_cfg.get("kwargs", {}) or {}))
+    # max_episode_steps: gymnasium's TimeLimit (None: the task's registered length)
+    make_one = functools.partial(gym.make, env_cfg["task"], max_episode_steps=env_cfg.get("max_episode_steps"),
+                                 **dict(env_cfg.get("kwargs", {}) or {}))
     vector = gym.vector.SyncVectorEnv([make_one] * num_envs, autoreset_mode=gym.vector.AutoresetMode.DISABLED)
     base = GymWrapper(vector, device=device)
     info_keys = list(env_cfg.get("info_keys", ()))

@@ -106,6 +106,11 @@ class PR2LiftController:
         return self._move(self.lift_target, -1.0)
 
 
+def has_scripted_policy(env: gym.Env) -> bool:
+    """Whether :func:`scripted_policy` has a controller for ``env`` (the lifting tasks)."""
+    return isinstance(env.unwrapped, (FetchLiftEnv, PR2BoxEnv))
+
+
 def scripted_policy(env: gym.Env) -> Policy:
     """A fresh grasp-and-lift controller for ``env`` (any wrapper of a lifting task)."""
     base = env.unwrapped

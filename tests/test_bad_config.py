@@ -43,6 +43,7 @@ TABLE = [
     (["+algorithm.lrr=1e-3"], "algorithm.lrr: not a setting of algorithm=ppo, which accepts", False),
     (["reward=icm", "+reward.components.icm.hiden=[64]"], "reward.components.icm.hiden: not a setting of ICMReward", False),
     (["+sed=3"], "sed: not a setting; the top-level settings are", False),
+    (["+env.goal_conditioned=true"], "env.goal_conditioned: not a setting of an env; an env takes name, task,", False),
     (["logger.backends=[mlflow]"], "logger.backends: no backend mlflow; choose from wandb, tensorboard", False),
     (["algorithm.scale=gaussian"], "algorithm.scale=gaussian: choose one of state, param", False),
     (["bound.activation=sigmoid"], "bound.activation=sigmoid: choose one of relu, elu, tanh, silu", False),

@@ -11,4 +11,3 @@ kwargs: {}                # constructor keywords of the task
 policy_keys: [observation, desired_goal]   # what the policy and critic read
 info_keys: [is_success, object_height, grasp]
 success_key: is_success
-goal_conditioned: true    # carries desired_goal/achieved_goal (HER applies)

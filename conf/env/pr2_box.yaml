@@ -12,4 +12,3 @@ kwargs: {}                # constructor keywords of the task (reward_scale, join
 policy_keys: [observation]   # what the policy and critic read
 info_keys: [is_success, object_height, grasp, contact]
 success_key: is_success
-goal_conditioned: false

@@ -73,19 +73,22 @@ def policy_rollout(env_cfg, policy, *, episodes: int, seed: int) -> TensorDict:
         env.close(raise_if_closed=False)
 
 
-def scripted_rollout(env_cfg, *, episodes: int, seed: int) -> TensorDict:
+def scripted_rollout(env_cfg, *, episodes: int, seed: int) -> TensorDict | None:
     """``episodes`` episodes of the task's scripted grasp-and-lift controller as transitions
     ``[episodes, T]`` with the keys the rewards read (no ``action_log_prob``: a bound that
-    needs log π treats the actions as uniform)."""
+    needs log π treats the actions as uniform); None for a task with no controller."""
     import gymnasium as gym
 
     import envs  # noqa: F401
-    from envs.scripted import scripted_policy
+    from envs.scripted import has_scripted_policy, scripted_policy
 
     steps = int(env_cfg["max_episode_steps"])
     rows = []
     for episode in range(episodes):
         env = gym.make(env_cfg["task"], **dict(env_cfg.get("kwargs") or {})).unwrapped
+        if not has_scripted_policy(env):  # pick-and-place: no grasp-and-lift controller
+            env.close()
+            return None
         obs, _ = env.reset(seed=seed + episode)
         controller = scripted_policy(env)
         for _ in range(steps):
@@ -184,11 +187,9 @@ def main(argv: list[str] | None = None) -> int:
     torch.manual_seed(args.seed)
     cfg, env_cfg, reward, algorithm, frames = load_run(args.run_dir)
     policy_batch = policy_rollout(env_cfg, algorithm.policy, episodes=args.episodes, seed=args.seed)
-    scripted_batch = None
-    if args.scripted and not env_cfg.get("goal_conditioned"):
-        scripted_batch = scripted_rollout(env_cfg, episodes=args.scripted, seed=args.seed)
+    scripted_batch = scripted_rollout(env_cfg, episodes=args.scripted, seed=args.seed) if args.scripted else None
     print(f"{args.run_dir} at {frames} frames ({env_cfg['name']}): "
-          f"{args.episodes} policy episodes, {args.scripted} scripted")
+          f"{args.episodes} policy episodes, {args.scripted if scripted_batch is not None else 0} scripted")
     print(report(reward, policy_batch, scripted_batch))
     if args.per_step:
         print(per_step(reward, policy_batch))

@@ -9,14 +9,14 @@ import yaml
 from hydra import compose, initialize_config_dir
 
 import envs
+from empower_rl.config import ENV_SETTINGS
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 ENV_FILES = sorted((CONF / "env").glob("*.yaml"))
 #: The paper's best bound per robot ("Maximizing Empowerment using MI Lower Bounds").
 PAPER_BOUND = {"fetch": "jsd", "pr2": "vlb"}
 PAPER_NUM_ENVS = {"fetch": 60, "pr2": 40}
-SCHEMA = {"name", "task", "num_envs", "max_episode_steps", "kwargs", "policy_keys", "info_keys",
-          "success_key", "goal_conditioned"}
+SCHEMA = set(ENV_SETTINGS)  # every env file sets every setting the code reads
 
 
 @pytest.fixture

@@ -13,4 +13,3 @@ kwargs: {}                # constructor keywords of the task (reward_scale, heig
 policy_keys: [observation]   # what the policy and critic read
 info_keys: [is_success, object_height, grasp, contact]
 success_key: is_success
-goal_conditioned: false
