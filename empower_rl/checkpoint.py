@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from empower_rl.config import ConfigError
+from empower_rl.errors import ConfigError
 
 CHECKPOINT_DIR = "checkpoints"
 LAST = "last.pt"

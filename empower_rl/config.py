@@ -16,14 +16,12 @@ from typing import Any
 from omegaconf import DictConfig, ListConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
+from empower_rl.errors import ConfigError  # and from here: ``from empower_rl.config import ConfigError``
+
 CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
 
 
 LOGGER_MODES = ("offline", "online", "disabled")  # W&B's modes (logger.mode)
-
-
-class ConfigError(ValueError):
-    """Bad input: the message names the offending key and the accepted values."""
 
 
 def group_options(group: str, conf_dir: Path = CONF_DIR) -> list[str]:
