@@ -12,6 +12,7 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import Compose, DoubleToFloat, ParallelEnv, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
+from empower_rl.config import group_options
 from empower_rl.envs import make_env, make_task
 from empower_rl.rewards import RewardError, RewardMix, make_reward
 from empower_rl.rewards.disagreement import DisagreementReward
@@ -22,15 +23,32 @@ from empower_rl.train import build
 from .conftest import CONF
 
 ENV_CFG = OmegaConf.to_container(OmegaConf.load(CONF / "env" / "fetch_pick_place.yaml"))
-# (reward option, bound option) pairs: every component under the contract
-COMPONENTS = [("icm", "jsd"), ("disagreement", "jsd"), ("rnd", "jsd"),
-              ("empowerment", "vlb"), ("empowerment", "kld"), ("empowerment", "jsd")]
 
 
-def component(make_cfg, reward: str, bound: str, env):
-    cfg = make_cfg(f"reward={reward}", f"bound={bound}")
+def discovered_components() -> list[tuple[str, str, str | None]]:
+    """``(reward option, component, bound option)``: every component of conf/reward once (from
+    the file with the fewest components), with every bound when its class reads one
+    (``reads_bound``), else the config's default (None)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.utils import get_class
+
+    cases: dict[str, list] = {}
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        rewards = [compose("config", overrides=[f"reward={r}"]).reward for r in group_options("reward")]
+    for option, reward in sorted(zip(group_options("reward"), rewards), key=lambda p: len(p[1].components or {})):
+        for name, node in (reward.components or {}).items():
+            bounds = group_options("bound") if get_class(node._target_).reads_bound else [None]
+            cases.setdefault(name, [(option, name, b) for b in bounds])
+    return [case for name in sorted(cases) for case in cases[name]]
+
+
+COMPONENTS = discovered_components()  # every component under the contract
+
+
+def component(make_cfg, reward: str, name: str, bound: str | None, env):
+    cfg = make_cfg(f"reward={reward}", *([f"bound={bound}"] if bound else []))
     pipeline = build(cfg.reward, observation_spec=env.observation_spec, action_spec=env.action_spec)
-    (comp,) = pipeline.components
+    (comp,) = [c for c in pipeline.components if c.name == name]
     return comp, cfg
 
 
@@ -47,9 +65,9 @@ def env():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("reward,bound", COMPONENTS, ids=lambda x: x)
-def test_contract(make_cfg, env, reward, bound):
-    comp, cfg = component(make_cfg, reward, bound, env)
+@pytest.mark.parametrize("reward,name,bound", COMPONENTS, ids=lambda x: x or "-")
+def test_contract(make_cfg, env, reward, name, bound):
+    comp, cfg = component(make_cfg, reward, name, bound, env)
     key = ("next", "intrinsic", comp.name)
 
     # the env path (_step), attached last to an env stepped in this process
@@ -67,7 +85,7 @@ def test_contract(make_cfg, env, reward, bound):
     # and on a ParallelEnv-batched env (a transform belongs to one env: a second instance)
     parallel = TransformedEnv(
         ParallelEnv(2, functools.partial(make_task, ENV_CFG["task"])),
-        Compose(DoubleToFloat(), component(make_cfg, reward, bound, env)[0]),
+        Compose(DoubleToFloat(), component(make_cfg, reward, name, bound, env)[0]),
     )
     try:
         check_env_specs(parallel)
@@ -77,7 +95,7 @@ def test_contract(make_cfg, env, reward, bound):
 
     # training changes the networks; state_dict round-trips networks, statistics, optimizer
     train_a_little(comp, rollout)
-    twin, _ = component(make_cfg, reward, bound, env)
+    twin, _ = component(make_cfg, reward, name, bound, env)
     twin.load_state_dict(comp.state_dict())
     torch.testing.assert_close(twin(rollout.clone()).get(key), comp(rollout.clone()).get(key))
     assert twin.optimizer().state_dict()["state"].keys() == comp.optimizer().state_dict()["state"].keys()
