@@ -17,7 +17,8 @@ THRESHOLD = -700.0  # see the test's docstring
 def test_ppo_learns_pendulum():
     """End to end on a classic continuous task with a dense reward: PPO swings Pendulum up
     within 96,000 frames (8 envs x one 200-step episode per batch, 10 epochs of minibatches of
-    200, 64x64 networks, lr 1e-3, gamma 0.9 and no entropy bonus, as rl-baselines3-zoo's Pendulum PPO).
+    200, 64x64 networks; lr 1e-3, gamma 0.9 and no entropy bonus, as rl-baselines3-zoo's
+    Pendulum PPO).
 
     Measured (issue 13) on the same 10 evaluation episodes, seeds 0-4 (network init, env and
     sampling; seed 0 is this test), one thread, 95-117 s each on a loaded 2-core machine:
