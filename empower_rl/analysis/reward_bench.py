@@ -20,7 +20,7 @@ from omegaconf import OmegaConf
 
 from empower_rl.config import CONF_DIR
 from empower_rl.envs import make_collector, probe_specs
-from empower_rl.train import build
+from empower_rl.train import bound_used, build
 
 REWARDS = [("icm", None), ("disagreement", None), ("rnd", None), ("empowerment", "vlb"),
            ("empowerment", "kld"), ("empowerment", "jsd"), ("empowerment_icm", None)]
@@ -68,8 +68,8 @@ def main(argv: list[str] | None = None) -> None:
             reward.update(reward.apply(batch.clone()))
             times.append(time.perf_counter() - t0)
         t_reward = statistics.median(times)
-        used = "${bound}" in OmegaConf.to_yaml(rcfg.reward, resolve=False)
-        label = name + (f" ({rcfg.bound._target_.rsplit('.', 1)[-1].removesuffix('Bound').lower()})" if used else "")
+        label = name + (f" ({rcfg.bound._target_.rsplit('.', 1)[-1].removesuffix('Bound').lower()})"
+                        if bound_used(rcfg) else "")
         print(f"{label:<22}{t_reward:>15.3f}{frames / (t_collect + t_reward):>15.0f}"
               f"{frames / t_collect:>10.0f}{t_collect / (t_collect + t_reward):>8.2f}", flush=True)
     specs.close(raise_if_closed=False)

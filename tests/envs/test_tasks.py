@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 import envs
 from envs.scripted import scripted_policy
@@ -71,11 +70,14 @@ def test_object_state_unchanged_while_the_robot_moves_away(task_env):
 
 
 def _info_keys(task: str) -> list[str]:
-    """The ``info_keys`` that conf/env names for ``task``."""
-    for path in CONF_ENV.glob("*.yaml"):
-        cfg = yaml.safe_load(path.read_text())
-        if cfg["task"] == task:
-            return cfg["info_keys"]
+    """The ``info_keys`` that conf/env names for ``task`` (composed: a file may inherit them)."""
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(str(CONF_ENV.parent), version_base="1.3"):
+        for path in CONF_ENV.glob("*.yaml"):
+            env = compose("config", overrides=[f"env={path.stem}"]).env
+            if env.task == task:
+                return list(env.info_keys)
     raise KeyError(task)
 
 
