@@ -104,6 +104,20 @@ def test_runs_are_found_in_job_order_and_grouped_by_the_choice_that_differs(swee
     assert {k: len(v) for k, v in plot.group(runs, ["reward"]).items()} == {"none": 2, "icm": 2}
 
 
+def test_a_grid_of_two_choices_is_named_by_both_and_nothing_derived_from_them(tmp_path):
+    """algorithm x reward, where neither alone splits the runs: both name the methods, and the
+    choice Hydra derives from the algorithm (conf/config.yaml's debug/algorithm entry) does not."""
+    runs = []
+    for i, (algo, reward) in enumerate([("ppo", "none"), ("ppo", "icm"), ("sac", "none"), ("sac", "icm")]):
+        path = make_run(tmp_path / str(i), {"eval/success_rate": [0.0] * 4}, reward=reward, algorithm=algo, seed=i)
+        hydra = OmegaConf.load(path / ".hydra" / "hydra.yaml")
+        hydra.hydra.runtime.choices["debug/algorithm@_global_"] = f"None_{algo}"
+        OmegaConf.save(hydra, path / ".hydra" / "hydra.yaml")
+        runs.append(Run.load(path))
+    assert plot.method_keys(runs, None) == ["reward", "algorithm"]
+    assert list(plot.group(runs, plot.method_keys(runs, None))) == ["none, ppo", "icm, ppo", "none, sac", "icm, sac"]
+
+
 def test_one_choice_names_the_methods_when_several_split_them_alike(tmp_path):
     """Figure 3(e) with its HER half run as experiment=figure3e_her: experiment, method,
     algorithm and reward all differ together; method names them. A logger change never splits."""

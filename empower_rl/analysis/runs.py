@@ -55,7 +55,7 @@ class Run:
 
     path: Path
     config: DictConfig = field(default_factory=lambda: OmegaConf.create())
-    choices: dict[str, str] = field(default_factory=dict)  # config group -> option, hydra/* left out
+    choices: dict[str, str] = field(default_factory=dict)  # config group -> option; hydra/* and nested entries left out
     overrides: list[str] = field(default_factory=list)  # the job's command-line overrides
 
     @classmethod
@@ -66,8 +66,10 @@ class Run:
             run.config = OmegaConf.load(hydra_dir / "config.yaml")
         if (hydra_dir / "hydra.yaml").exists():
             hydra = OmegaConf.load(hydra_dir / "hydra.yaml").hydra
+            # a nested entry (debug/algorithm@_global_: None_ppo, conf/config.yaml) follows from
+            # the top-level choices: no method of its own
             run.choices = {k: str(v) for k, v in hydra.runtime.choices.items()
-                           if v is not None and not k.startswith("hydra/")}
+                           if v is not None and "/" not in k}
             run.overrides = [str(o) for o in hydra.overrides.task]
         return run
 
