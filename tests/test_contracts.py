@@ -55,23 +55,15 @@ def pipeline(cfg, specs):
 
 
 @pytest.fixture(scope="module")
-def default_env(make_cfg_module):
+def default_env():
     """The default env's config and a one-env probe of its specs."""
-    env_cfg = OmegaConf.to_container(make_cfg_module().env, resolve=True)
+    from hydra import compose, initialize_config_dir
+
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        env_cfg = OmegaConf.to_container(compose("config").env, resolve=True)
     specs = probe_specs(env_cfg)
     yield env_cfg, specs
     specs.close(raise_if_closed=False)
-
-
-@pytest.fixture(scope="module")
-def make_cfg_module():
-    from hydra import compose, initialize_config_dir
-
-    def _make(*overrides: str):
-        with initialize_config_dir(str(CONF), version_base="1.3"):
-            return compose("config", overrides=list(overrides))
-
-    return _make
 
 
 @pytest.mark.parametrize("reward", REWARDS)
