@@ -43,6 +43,7 @@ TABLE = [
     (["+algorithm.lrr=1e-3"], "algorithm.lrr: not a setting of algorithm=ppo, which accepts", False),
     (["reward=icm", "+reward.components.icm.hiden=[64]"], "reward.components.icm.hiden: not a setting of ICMReward", False),
     (["+sed=3"], "sed: not a setting; the top-level settings are", False),
+    (["+env.goal_conditioned=true"], "env.goal_conditioned: not a setting of an env; an env takes name, task,", False),
     (["logger.backends=[mlflow]"], "logger.backends: no backend mlflow; choose from wandb, tensorboard", False),
     (["algorithm.scale=gaussian"], "algorithm.scale=gaussian: choose one of state, param", False),
     (["bound.activation=sigmoid"], "bound.activation=sigmoid: choose one of relu, elu, tanh, silu", False),
@@ -152,8 +153,7 @@ def test_resume_auto_over_a_run_of_another_kind_is_refused(saved, tmp_path):
 
 def shipped_configs() -> list[list[str]]:
     """One config per option of each group, with the pairing it needs to run."""
-    pairs = {"algorithm=ddpg_her": ["env=fetch_pick_place", "reward=none"],
-             "experiment=smoke_offpolicy": ["algorithm=sac"]}
+    pairs = {"algorithm=ddpg_her": ["env=fetch_pick_place", "reward=none"]}
     groups = sorted(p.name for p in CONF.iterdir() if p.is_dir())
     return [[f"{g}={o}", *pairs.get(f"{g}={o}", [])] for g in groups for o in group_options(g)]
 
