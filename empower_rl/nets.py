@@ -35,7 +35,7 @@ from torch import nn
 from torchrl.data import Composite, TensorSpec
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
 
-from empower_rl.config import ConfigError
+from empower_rl.errors import ConfigError
 from empower_rl.moments import RunningMoments
 
 Activation = Literal["relu", "elu", "tanh", "silu"]

@@ -9,7 +9,6 @@ import inspect
 
 import pytest
 import torch
-from hydra.utils import get_object
 from omegaconf import OmegaConf
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
@@ -21,8 +20,6 @@ from empower_rl.train import build, build_pieces
 from .conftest import CONF
 
 ALGORITHMS = sorted(p.stem for p in (CONF / "algorithm").glob("*.yaml"))
-# small settings, for whichever of them an algorithm has (read from its signature)
-SMALL = {"batch_size": 32, "warmup_frames": 0, "epochs": 1, "minibatch_size": 50, "hidden": [32, 32]}
 STEPS = 50  # one episode of the goal env, which every algorithm can run (HER needs the goal)
 
 
@@ -30,22 +27,17 @@ def test_every_algorithm_config_is_found():
     assert {"ppo", "sac", "ddpg_her"} <= set(ALGORITHMS)
 
 
-def small(cfg) -> dict:
-    params = inspect.signature(get_object(cfg.algorithm._target_)).parameters
-    return {k: v for k, v in SMALL.items() if k in params}
-
-
 def construct(cfg, env, reward):
     env_cfg = OmegaConf.to_container(cfg.env, resolve=True)
     return build(cfg.algorithm, observation_spec=env.observation_spec, action_spec=env.action_spec,
-                 policy_keys=env_cfg["policy_keys"], reward=reward, env=env_cfg, **small(cfg))
+                 policy_keys=env_cfg["policy_keys"], reward=reward, env=env_cfg)
 
 
 @pytest.mark.parametrize("name", ALGORITHMS)
 def test_every_algorithm_meets_the_contract(make_cfg, name):
     torch.manual_seed(0)
-    cfg = make_cfg(f"algorithm={name}", "env=fetch_pick_place", "reward=icm",
-                   "reward.components.icm.zero_init=false")
+    cfg = make_cfg("debug=tiny", f"algorithm={name}", "env=fetch_pick_place", "reward=icm",
+                   "reward.components.icm.zero_init=false")  # the tiny knobs of each algorithm
     _, reward, _ = build_pieces(cfg)  # the reward pipeline as train.py builds it
     env = make_env(OmegaConf.to_container(cfg.env, resolve=True), num_envs=2, seed=0)
     try:

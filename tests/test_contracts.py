@@ -154,4 +154,4 @@ def test_every_debug_choice_has_each_algorithms_own_settings(debug, algorithm):
 
 
 # -- algorithms ------------------------------------------------------------------------
-# (issue 13, 2c: the algorithm contract, every conf/algorithm file, goes here)
+# the algorithm contract, on every conf/algorithm file: tests/test_algorithm_contract.py

@@ -32,7 +32,7 @@ from torchrl.objectives import DDPGLoss, SoftUpdate
 from torchrl.objectives.value import TD0Estimator
 
 from empower_rl.algorithms.replay import FilledRows, ReplayLearner, check_whole_episodes, storable
-from empower_rl.config import ConfigError
+from empower_rl.errors import ConfigError
 from empower_rl.envs import action_bounds
 from empower_rl.nets import ActionBox, InputNorm, in_features
 

@@ -38,7 +38,7 @@ from torchrl.data import ReplayBuffer
 from torchrl.data.replay_buffers.checkpointers import StorageCheckpointerBase
 
 from empower_rl.algorithms.base import Algorithm
-from empower_rl.config import ConfigError
+from empower_rl.errors import ConfigError
 
 
 def storable(batch: TensorDictBase) -> TensorDictBase:
