@@ -19,10 +19,13 @@ frame count differs from the checkpoint's is not used (one warning), never mixed
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
 import random
 import shutil
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -140,6 +143,43 @@ def load_checked(resume: str | os.PathLike) -> tuple[Path, dict[str, Any]]:
 def load(resume: str | os.PathLike) -> dict[str, Any]:
     """The newest intact checkpoint's state (see :func:`load_checked`)."""
     return load_checked(resume)[1]
+
+
+@contextlib.contextmanager
+def hold(run_dir: str | os.PathLike) -> Iterator[None]:
+    """One training process per run directory: an exclusive ``flock`` on the directory itself
+    (no file is written; the kernel drops the lock when the process dies, kill -9 included).
+    A second process gets a one-line :class:`ConfigError` before it writes anything, instead of
+    two runs interleaving their checkpoints and CSV rows (which happened once by hand)."""
+    path = Path(run_dir)
+    path.mkdir(parents=True, exist_ok=True)
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        _lock(fd, path)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def check_free(run_dir: str | os.PathLike) -> None:
+    """The one-line refusal of :func:`hold`, without keeping the lock (the command line checks
+    before Hydra writes its files into the run directory)."""
+    path = Path(run_dir)
+    if not path.is_dir():
+        return
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        _lock(fd, path)
+    finally:
+        os.close(fd)
+
+
+def _lock(fd: int, path: Path) -> None:
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        raise ConfigError(f"hydra.run.dir={path}: another process is training in this run directory; "
+                          "wait for it or stop it (SIGTERM checkpoints it), or choose another hydra.run.dir") from None
 
 
 def existing(run_dir: str | os.PathLike) -> Path | None:

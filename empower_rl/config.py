@@ -550,6 +550,8 @@ def preflight(argv: Sequence[str], conf_dir: Path = CONF_DIR) -> None:
 def _preflight(args, overrides: list[str], conf_dir: Path) -> None:
     from hydra import compose, initialize_config_dir
 
+    from empower_rl import checkpoint
+
     check_group_choices(overrides, conf_dir)
     if args.cfg or args.info or args.help or args.hydra_help or args.shell_completion:
         return  # prints, runs nothing
@@ -559,6 +561,8 @@ def _preflight(args, overrides: list[str], conf_dir: Path) -> None:
         # Hydra writes the sweep directory before any job starts: check every job first
         for num, job in enumerate(sweep_jobs(overrides, conf_dir)):
             validate(job)
+            if (job_dir := sweep_job_dir(job, num)) is not None:
+                checkpoint.check_free(job_dir)
             check_sweep_dir(job, num)
             if job.resume == RESUME_AUTO and (job_dir := sweep_job_dir(job, num)) is not None:
                 check_resume(job, job_dir)
@@ -571,6 +575,7 @@ def _preflight(args, overrides: list[str], conf_dir: Path) -> None:
     except Exception:  # interpolations only Hydra's runtime can resolve: a fresh dir
         return
     if run_dir:
+        checkpoint.check_free(run_dir)  # not while another process trains there
         check_run_dir(run_dir, cfg.resume)
         if cfg.resume == RESUME_AUTO:  # the run already in run_dir (an explicit path was checked above)
             check_resume(cfg, run_dir)

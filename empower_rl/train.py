@@ -140,6 +140,11 @@ def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, 
     metrics. ``run_dir`` defaults to Hydra's output directory."""
     validate(cfg)
     run_dir = Path(run_dir or _hydra_run_dir())
+    with checkpoint.hold(run_dir):  # one training process per run directory
+        return _run(cfg, run_dir)
+
+
+def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     check_run_dir(run_dir, cfg.resume)
     resume = resolve_resume(cfg, run_dir)
     col, ev = cfg.collector, cfg.evaluation

@@ -131,6 +131,20 @@ def test_existing_run_is_never_overwritten(tmp_path):
 
 
 @pytest.mark.slow
+def test_two_processes_never_train_in_one_run_dir(make_cfg, tmp_path):
+    """While one process trains in a run dir (the lock is held), a second start there is
+    refused in one line before it writes anything; once the first ends, the dir is free."""
+    with checkpoint.hold(tmp_path):
+        result = train(f"hydra.run.dir={tmp_path}", *TINY)
+        assert result.returncode == 2, result.stderr[-2000:]
+        assert "another process is training in this run directory" in result.stderr
+        with pytest.raises(ConfigError, match="another process is training"):
+            run(make_cfg(*TINY), run_dir=tmp_path)  # the same process, another open: refused too
+    assert not any(tmp_path.iterdir())  # nothing written by either refusal
+    run(make_cfg(*TINY), run_dir=tmp_path)  # released: the run goes ahead
+    assert checkpoint.existing(tmp_path) is not None
+
+
 def test_command_line_single_run_and_multirun(tmp_path):
     tiny = [t for t in TINY if not t.startswith("logger")]
     single = tmp_path / "single"
