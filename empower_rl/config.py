@@ -155,6 +155,7 @@ ENV_SETTINGS = {
     "policy_keys": "what the algorithm's actor and critic read (train.build_pieces)",
     "info_keys": "the task's info entries read into each step's TensorDict (envs.make_env)",
     "success_key": "the info entry behind train/ and eval/success_rate",
+    "transforms": "TorchRL transforms appended after the standard chain in every env (envs.make_env)",
 }
 
 RESUME_AUTO = "auto"  # resume=auto: this run dir's own checkpoint if it has one (not a path)
@@ -283,6 +284,7 @@ def validate(cfg: DictConfig) -> None:
     unknown = [k for k in cfg.env if k not in ENV_SETTINGS]
     if unknown:
         raise ConfigError(f"env.{unknown[0]}: not a setting of an env; an env takes {', '.join(ENV_SETTINGS)}")
+    check_env_transforms(cfg)
     for path, _ in target_nodes(cfg):
         check_settings(cfg, path)
     check_values(cfg)
@@ -313,6 +315,27 @@ def validate(cfg: DictConfig) -> None:
 
 
 LOGGER_BACKENDS = ("wandb", "tensorboard")  # what RunLogger writes besides CSV
+
+
+def check_env_transforms(cfg: DictConfig) -> None:
+    """Each entry of ``env.transforms`` is a ``_target_`` node naming a TorchRL ``Transform``
+    whose keywords it sets (one line naming the entry otherwise)."""
+    from hydra.utils import get_object
+    from torchrl.envs import Transform
+
+    for i, node in enumerate(cfg.env.get("transforms") or []):
+        where = f"env.transforms[{i}]"
+        if not isinstance(node, DictConfig) or "_target_" not in node:
+            raise ConfigError(f"{where}: not a transform; give a _target_ node, e.g. "
+                              "{_target_: torchrl.envs.transforms.RenameTransform, in_keys: [...], out_keys: [...]}")
+        try:
+            target = get_object(node._target_)
+        except Exception:
+            raise ConfigError(f"{where}._target_={node._target_}: no such transform (a TorchRL Transform class, "
+                              "e.g. torchrl.envs.transforms.RenameTransform)") from None
+        if not (isinstance(target, type) and issubclass(target, Transform)):
+            raise ConfigError(f"{where}._target_={node._target_}: not a TorchRL Transform")
+        check_settings(cfg, f"env.transforms.{i}")
 
 
 def target_nodes(cfg: DictConfig, prefix: str = "") -> Iterator[tuple[str, DictConfig]]:

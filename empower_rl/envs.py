@@ -14,6 +14,7 @@ from typing import Any
 
 import gymnasium as gym
 import torch
+from hydra.utils import instantiate
 from torchrl.data import Composite, Unbounded
 from torchrl.envs import (
     Compose,
@@ -85,6 +86,8 @@ def make_env(
         base.set_info_dict_reader(default_info_dict_reader(info_keys, spec=spec))
     # FiniteSteps first: a NaN from the simulator stops the run at the step it appears (guards.py)
     env = TransformedEnv(base, Compose(FiniteSteps(env_cfg["task"]), DoubleToFloat(), StepCounter(), RewardSum()))
+    for node in env_cfg.get("transforms") or ():  # env.transforms: the config's own, in order
+        env.append_transform(instantiate(node))
     if seed is not None:
         env.set_seed(seed)
     return env

@@ -11,3 +11,5 @@ kwargs: {}                # constructor keywords of the task
 policy_keys: [observation, desired_goal]   # what the policy and critic read
 info_keys: [is_success, object_height, grasp]
 success_key: is_success
+transforms: []            # TorchRL transforms appended to each env after the standard chain, each a
+                          # _target_ node (the home of a skill or observation transform)

@@ -13,3 +13,5 @@ kwargs: {}                # constructor keywords of the task (reward_scale, heig
 policy_keys: [observation]   # what the policy and critic read
 info_keys: [is_success, object_height, grasp, contact]
 success_key: is_success
+transforms: []            # TorchRL transforms appended to each env after the standard chain, each a
+                          # _target_ node (the home of a skill or observation transform)
