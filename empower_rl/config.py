@@ -319,7 +319,8 @@ LOGGER_BACKENDS = ("wandb", "tensorboard")  # what RunLogger writes besides CSV
 
 def check_env_transforms(cfg: DictConfig) -> None:
     """Each entry of ``env.transforms`` is a ``_target_`` node naming a TorchRL ``Transform``
-    whose keywords it sets (one line naming the entry otherwise)."""
+    (one line naming the entry otherwise); its keywords are checked with every other
+    ``_target_`` node (:func:`target_nodes`)."""
     from hydra.utils import get_object
     from torchrl.envs import Transform
 
@@ -335,19 +336,21 @@ def check_env_transforms(cfg: DictConfig) -> None:
                               "e.g. torchrl.envs.transforms.RenameTransform)") from None
         if not (isinstance(target, type) and issubclass(target, Transform)):
             raise ConfigError(f"{where}._target_={node._target_}: not a TorchRL Transform")
-        check_settings(cfg, f"env.transforms.{i}")
 
 
-def target_nodes(cfg: DictConfig, prefix: str = "") -> Iterator[tuple[str, DictConfig]]:
+def target_nodes(cfg: DictConfig | ListConfig, prefix: str = "") -> Iterator[tuple[str, DictConfig]]:
     """``(dotted path, node)`` of every node with a ``_target_`` (algorithm, reward, each
     reward component, bound), interpolated copies of a node left out."""
-    for key in cfg.keys():
+    keys = range(len(cfg)) if isinstance(cfg, ListConfig) else cfg.keys()  # lists too: env.transforms
+    for key in keys:
         if (not prefix and key == "hydra") or OmegaConf.is_interpolation(cfg, key):
             continue
         node = cfg._get_node(key)
         if isinstance(node, DictConfig) and not node._is_none():
             if "_target_" in node:
                 yield f"{prefix}{key}", node
+            yield from target_nodes(node, f"{prefix}{key}.")
+        elif isinstance(node, ListConfig) and not node._is_none():
             yield from target_nodes(node, f"{prefix}{key}.")
 
 

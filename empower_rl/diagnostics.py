@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 
-import torch
 from tensordict import TensorDictBase
 
 #: Lift above rest (m) counted as "lifted": the paper's Fetch reward threshold.
