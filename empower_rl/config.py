@@ -93,6 +93,8 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("collector.*", POSITIVE_INT),
     ("env.num_envs", POSITIVE_INT),
     ("env.max_episode_steps", POSITIVE_INT),
+    ("env.backend", one_of("gymnasium", "batched")),  # envs.BACKENDS
+    ("env.threads", POSITIVE_INT),
     ("seed", NON_NEGATIVE_INT),
     ("checkpoint_every_frames", POSITIVE_INT.or_null()),
     ("checkpoint_every_minutes", Rule("a positive number of minutes", POSITIVE.accepts).or_null()),
@@ -156,6 +158,8 @@ ENV_SETTINGS = {
     "info_keys": "the task's info entries read into each step's TensorDict (envs.make_env)",
     "success_key": "the info entry behind train/ and eval/success_rate",
     "transforms": "TorchRL transforms appended after the standard chain in every env (envs.make_env)",
+    "backend": "what steps the task: gymnasium (SyncVectorEnv) or batched (empower_rl.batched)",
+    "threads": "physics threads per batched env (empower_rl.batched; the gymnasium backend has none)",
 }
 
 RESUME_AUTO = "auto"  # resume=auto: this run dir's own checkpoint if it has one (not a path)
@@ -285,6 +289,7 @@ def validate(cfg: DictConfig) -> None:
     if unknown:
         raise ConfigError(f"env.{unknown[0]}: not a setting of an env; an env takes {', '.join(ENV_SETTINGS)}")
     check_env_transforms(cfg)
+    check_backend(cfg)
     for path, _ in target_nodes(cfg):
         check_settings(cfg, path)
     check_values(cfg)
@@ -315,6 +320,16 @@ def validate(cfg: DictConfig) -> None:
 
 
 LOGGER_BACKENDS = ("wandb", "tensorboard")  # what RunLogger writes besides CSV
+
+
+def check_backend(cfg: DictConfig) -> None:
+    """``env.backend=batched`` for a task it does not step: one line naming the fallback."""
+    if cfg.env.get("backend") == "batched":
+        from empower_rl.batched import BATCHED_TASKS
+
+        if cfg.env.task not in BATCHED_TASKS:
+            raise ConfigError(f"env.backend=batched: {cfg.env.name} ({cfg.env.task}) is not supported by the "
+                              f"batched backend; use env.backend=gymnasium for it")
 
 
 def check_env_transforms(cfg: DictConfig) -> None:

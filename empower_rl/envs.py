@@ -47,6 +47,31 @@ def make_task(task: str, *, info_keys: Sequence[str] = (), kwargs: Mapping[str, 
     return env
 
 
+#: what ``env.backend`` accepts: the gymnasium classes in a SyncVectorEnv, or N MjData of one
+#: MjModel behind one EnvBase (empower_rl.batched)
+BACKENDS = ("gymnasium", "batched")
+
+
+def _gymnasium_env(env_cfg: Mapping[str, Any], num_envs: int, info_keys: list[str], device) -> GymWrapper:
+    """``num_envs`` gymnasium envs of the task in one ``SyncVectorEnv``, wrapped once."""
+    # One gymnasium SyncVectorEnv wrapped once: a single TensorDict per step for all envs,
+    # ~25% more frames/s than a SerialEnv of GymEnvs here. Autoreset is DISABLED, the mode
+    # TorchRL prefers: it resets the finished sub-envs itself, keeping "next" the true
+    # last observation of each episode.
+    # max_episode_steps: gymnasium's TimeLimit (None: the task's registered length)
+    make_one = functools.partial(gym.make, env_cfg["task"], max_episode_steps=env_cfg.get("max_episode_steps"),
+                                 **dict(env_cfg.get("kwargs", {}) or {}))
+    vector = gym.vector.SyncVectorEnv([make_one] * num_envs, autoreset_mode=gym.vector.AutoresetMode.DISABLED)
+    base = GymWrapper(vector, device=device)
+    if info_keys:
+        spec = Composite(
+            {k: Unbounded((num_envs,), dtype=_INFO_DTYPES.get(k, torch.float32)) for k in info_keys},
+            shape=(num_envs,),
+        )
+        base.set_info_dict_reader(default_info_dict_reader(info_keys, spec=spec))
+    return base
+
+
 def make_env(
     env_cfg: Mapping[str, Any],
     *,
@@ -68,22 +93,18 @@ def make_env(
         torch.manual_seed(seed)
     import envs  # noqa: F401  (registers the suite in this process, workers included)
 
-    # One gymnasium SyncVectorEnv wrapped once: a single TensorDict per step for all envs,
-    # ~25% more frames/s than a SerialEnv of GymEnvs here. Autoreset is DISABLED, the mode
-    # TorchRL prefers: it resets the finished sub-envs itself, keeping "next" the true
-    # last observation of each episode.
-    # max_episode_steps: gymnasium's TimeLimit (None: the task's registered length)
-    make_one = functools.partial(gym.make, env_cfg["task"], max_episode_steps=env_cfg.get("max_episode_steps"),
-                                 **dict(env_cfg.get("kwargs", {}) or {}))
-    vector = gym.vector.SyncVectorEnv([make_one] * num_envs, autoreset_mode=gym.vector.AutoresetMode.DISABLED)
-    base = GymWrapper(vector, device=device)
     info_keys = list(env_cfg.get("info_keys", ()))
-    if info_keys:
-        spec = Composite(
-            {k: Unbounded((num_envs,), dtype=_INFO_DTYPES.get(k, torch.float32)) for k in info_keys},
-            shape=(num_envs,),
-        )
-        base.set_info_dict_reader(default_info_dict_reader(info_keys, spec=spec))
+    backend = env_cfg.get("backend", "gymnasium")
+    if backend == "batched":
+        from empower_rl.batched import BatchedFetchEnv
+
+        base = BatchedFetchEnv(env_cfg["task"], num_envs, kwargs=env_cfg.get("kwargs") or {},
+                               max_episode_steps=env_cfg.get("max_episode_steps"), info_keys=info_keys,
+                               threads=env_cfg.get("threads", 1), device=device)
+    elif backend == "gymnasium":
+        base = _gymnasium_env(env_cfg, num_envs, info_keys, device)
+    else:
+        raise ValueError(f"env.backend={backend!r}: choose one of {', '.join(BACKENDS)}")
     # FiniteSteps first: a NaN from the simulator stops the run at the step it appears (guards.py)
     env = TransformedEnv(base, Compose(FiniteSteps(env_cfg["task"]), DoubleToFloat(), StepCounter(), RewardSum()))
     for node in env_cfg.get("transforms") or ():  # env.transforms: the config's own, in order

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-from gymnasium_robotics.utils import rotations
+from gymnasium_robotics.utils import mujoco_utils, rotations
 
 OBJECT_STATE_DIM = 12
 #: ``object_state`` width for each rotation representation (``object_rotation=``).
@@ -54,7 +54,7 @@ def check_action(task: str, action: np.ndarray, shape: tuple[int, ...]) -> np.nd
     return action
 
 
-def settle_fetch_object(env, substeps: int) -> None:
+def settle_fetch_object(model: mujoco.MjModel, data: mujoco.MjData, substeps: int) -> None:
     """Let a Fetch task's object come to rest on the table at reset, the robot held still.
 
     ``mj_resetData`` moved the mocap to its model default: put it back on the gripper first,
@@ -62,7 +62,7 @@ def settle_fetch_object(env, substeps: int) -> None:
     zeroed, so the first ``object_state`` is the object at rest and robot motion alone
     leaves it unchanged from step 0.
     """
-    env._utils.reset_mocap2body_xpos(env.model, env.data)
-    mujoco.mj_step(env.model, env.data, nstep=substeps)
-    env.data.qvel[env.model.joint("object0:joint").dofadr[0] :][:6] = 0.0
-    mujoco.mj_forward(env.model, env.data)
+    mujoco_utils.reset_mocap2body_xpos(model, data)
+    mujoco.mj_step(model, data, nstep=substeps)
+    data.qvel[model.joint("object0:joint").dofadr[0] :][:6] = 0.0
+    mujoco.mj_forward(model, data)

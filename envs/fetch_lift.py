@@ -37,8 +37,9 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.fetch_env import MujocoFetchEnv
 
-from envs.common import OBJECT_STATE_DIMS, check_action, object_state, settle_fetch_object
-from envs.fetch_obs import FastFetchObservations
+from envs import fetch_logic
+from envs.common import OBJECT_STATE_DIMS, check_action
+from envs.fetch_logic import FetchTaskMixin
 
 #: The Fetch scene that gymnasium-robotics installs; its object is edited at load time.
 MODEL_XML_PATH = os.path.join(
@@ -55,7 +56,7 @@ CAMERA_CONFIG = {
 }
 
 
-class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
+class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
     """Fetch lifting one object from the table, with the paper's sparse lift reward.
 
     Subclasses name the task and the object (``TASK_ID``, ``OBJECT_TYPE``, ``OBJECT_SIZE``
@@ -104,7 +105,6 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
         if object_rotation not in OBJECT_STATE_DIMS:
             raise ValueError(f"object_rotation={object_rotation!r}: choose one of {', '.join(OBJECT_STATE_DIMS)}")
         self.object_rotation = object_rotation
-        self._finger_geoms: set[int] | None = None
         initial_qpos = {
             "robot0:slide0": 0.405,
             "robot0:slide1": 0.48,
@@ -162,11 +162,6 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
         self.initial_qpos = np.copy(self.data.qpos)
         self.initial_qvel = np.copy(self.data.qvel)
 
-    def _reset_sim(self) -> bool:
-        super()._reset_sim()
-        settle_fetch_object(self, self.settle_substeps)
-        return True
-
     def _render_callback(self) -> None:
         pass  # the parent moves a goal marker; lifting has none
 
@@ -185,71 +180,43 @@ class FetchLiftEnv(FastFetchObservations, MujocoFetchEnv):
         while not self._reset_sim():
             pass
         self.goal = np.zeros(0)
-        self.rest_height = float(self.data.site("object0").xpos[2])
-        obs = self._observe()
+        r = self.readings()
+        self.rest_height = float(fetch_logic.col(r, "object_pos")[0, 2])
         if self.render_mode == "human":
             self.render()
-        return obs, self._diagnostics()
+        return self._observe(r), self._diagnostics(r)
 
     def step(self, action: np.ndarray):
         action = check_action(self.TASK_ID, action, self.action_space.shape)
         action = np.clip(action, self.action_space.low, self.action_space.high)
-        self._set_action(action)
-        self._mujoco_step(action)
-        self._step_callback()
+        self.step_physics(self.data, action)
         if self.render_mode == "human":
             self.render()
-        info = self._diagnostics()
-        return self._observe(), float(info["extrinsic_reward"]), False, False, info
+        r = self.readings()
+        info = self._diagnostics(r)
+        return self._observe(r), float(info["extrinsic_reward"]), False, False, info
 
-    # -- observation, reward, diagnostics --------------------------------------------------
-    def _observe(self) -> dict[str, np.ndarray]:
+    # -- observation, reward, diagnostics: envs.fetch_logic, on this env's readings --------
+    def _observe(self, r: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        r = self.readings() if r is None else r
         return {
-            "observation": self._get_obs()["observation"],
-            "object_state": object_state(self.model, self.data, "object0", self.dt, self.object_rotation),
+            "observation": fetch_logic.observation(r, self.dt)[0],
+            "object_state": fetch_logic.object_state(r, self.dt, self.object_rotation)[0],
         }
+
+    @property
+    def reward_params(self) -> dict[str, float]:
+        """The lift reward's constants (keywords of :func:`envs.fetch_logic.lift_reward`)."""
+        return {"reward_scale": self.reward_scale, "height_threshold": self.height_threshold,
+                "grasp_distance": self.grasp_distance}
 
     def lift_reward(self, height: float, grip_distance: float) -> float:
         """The paper's sparse lift reward for a lift ``height`` (m) and grip distance (m)."""
-        if grip_distance >= self.grasp_distance:
-            return 0.0
-        return max(0.0, self.reward_scale * (height - self.height_threshold))
+        return float(fetch_logic.lift_reward(height, grip_distance, **self.reward_params))
 
-    def _diagnostics(self) -> dict[str, Any]:
-        site = self.data.site("object0")  # one name lookup per step
-        obj = site.xpos
-        grip = self.data.site("robot0:grip").xpos
-        height = float(obj[2] - getattr(self, "rest_height", self.height_offset))
-        grip_distance = float(np.linalg.norm(grip - obj))
-        reward = self.lift_reward(height, grip_distance)
-        touching = self._touching()
-        tilt = float(np.arccos(np.clip(site.xmat[8], -1.0, 1.0)))
-        # numpy scalars, not Python ones: TorchRL's info reader reads ``.dtype``;
+    def _diagnostics(self, r: np.ndarray | None = None) -> dict[str, Any]:
+        r = self.readings() if r is None else r
+        rest = getattr(self, "rest_height", self.height_offset)
+        # numpy scalars, not Python ones or arrays: TorchRL's info reader reads ``.dtype``;
         # is_success is float32 as gymnasium-robotics has it.
-        return {
-            "object_height": np.float32(height),
-            "grip_distance": np.float32(grip_distance),
-            "near": np.bool_(grip_distance < self.grasp_distance),
-            "contact": np.bool_(touching > 0),
-            "grasp": np.bool_(touching == 2),
-            "extrinsic_reward": np.float32(reward),
-            "is_success": np.float32(reward > 0.0),
-            "tilt": np.float32(tilt),
-        }
-
-    def _touching(self) -> int:
-        """How many of the two fingers touch the object."""
-        if self._finger_geoms is None:
-            fingers = {
-                self.model.body("robot0:r_gripper_finger_link").id,
-                self.model.body("robot0:l_gripper_finger_link").id,
-            }
-            self._finger_geoms = {g for g in range(self.model.ngeom) if self.model.geom_bodyid[g] in fingers}
-        # Vectorized over the contact arrays: this runs every step.
-        con = self.data.contact
-        g1, g2 = con.geom1, con.geom2
-        obj = self.model.body("object0").id
-        bodies = self.model.geom_bodyid
-        touching = {bodies[a] for a, b in zip(g1, g2) if a in self._finger_geoms and bodies[b] == obj}
-        touching |= {bodies[b] for a, b in zip(g1, g2) if b in self._finger_geoms and bodies[a] == obj}
-        return len(touching)
+        return {k: v[0] for k, v in fetch_logic.lift_info(r, rest, **self.reward_params).items()}

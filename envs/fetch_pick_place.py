@@ -20,14 +20,15 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.pick_and_place import MujocoFetchPickAndPlaceEnv
 
-from envs.common import OBJECT_STATE_DIM, check_action, object_state, settle_fetch_object
-from envs.fetch_obs import FastFetchObservations
+from envs import fetch_logic
+from envs.common import OBJECT_STATE_DIM, check_action
+from envs.fetch_logic import FetchTaskMixin
 
 TASK_ID = "EmpowerRL/FetchPickAndPlace-v0"
 MAX_EPISODE_STEPS = 50
 
 
-class FetchPickAndPlaceEnv(FastFetchObservations, MujocoFetchPickAndPlaceEnv):
+class FetchPickAndPlaceEnv(FetchTaskMixin, MujocoFetchPickAndPlaceEnv):
     """FetchPickAndPlace-v4 with the paper's reward and the empower-rl key contract."""
 
     def __init__(self, distance_threshold: float = 0.05, settle_substeps: int = 20, **kwargs):
@@ -40,11 +41,9 @@ class FetchPickAndPlaceEnv(FastFetchObservations, MujocoFetchPickAndPlaceEnv):
                 "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIM,), np.float64),
             }
         )
-        self._finger_geoms = None
 
     def compute_reward(self, achieved_goal, goal, info):
-        d = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(goal), axis=-1)
-        return (d <= self.distance_threshold).astype(np.float32)
+        return fetch_logic.goal_reward(achieved_goal, goal, self.distance_threshold)
 
     def step(self, action):
         action = check_action(TASK_ID, action, self.action_space.shape)
@@ -56,35 +55,20 @@ class FetchPickAndPlaceEnv(FastFetchObservations, MujocoFetchPickAndPlaceEnv):
 
     def reset(self, *, seed=None, options=None):
         obs, info = super().reset(seed=seed, options=options)
-        info["is_success"] = np.float32(self._is_success(obs["achieved_goal"], self.goal))
         info.update(self._diagnostics())
         return obs, info
 
-    def _reset_sim(self):
-        super()._reset_sim()
-        settle_fetch_object(self, self.settle_substeps)
-        return True
-
     def _get_obs(self):
-        obs = super()._get_obs()
-        obs["object_state"] = object_state(self.model, self.data, "object0", self.dt)
-        return obs
+        r = self._last = self.readings()
+        return {
+            "observation": fetch_logic.observation(r, self.dt)[0],
+            "achieved_goal": fetch_logic.col(r, "object_pos")[0].copy(),
+            "desired_goal": self.goal.copy(),
+            "object_state": fetch_logic.object_state(r, self.dt)[0],
+        }
 
     def _diagnostics(self) -> dict:
-        # numpy scalars, not Python ones: TorchRL's info reader reads ``.dtype``.
-        height = np.float32(self.data.site("object0").xpos[2] - self.height_offset)
-        return {"object_height": height, "grasp": np.bool_(self._grasp())}
-
-    def _grasp(self) -> bool:
-        """Both finger bodies touch the object (contact pairs read as arrays: this runs
-        every step, and a Python loop over ``data.contact`` cost more than the obs)."""
-        if self._finger_geoms is None:
-            body = self.model.body
-            fingers = [body("robot0:r_gripper_finger_link").id, body("robot0:l_gripper_finger_link").id]
-            self._finger_geoms = (np.asarray(fingers), self.model.body("object0").id)
-        fingers, obj = self._finger_geoms
-        if self.data.ncon == 0:
-            return False
-        pairs = self.model.geom_bodyid[self.data.contact.geom[: self.data.ncon]]  # [ncon, 2] bodies
-        partners = pairs[:, ::-1][pairs == obj]  # the body on the other side of each object contact
-        return bool((partners == fingers[0]).any() and (partners == fingers[1]).any())
+        # numpy scalars, not Python ones: TorchRL's info reader reads ``.dtype``; from the
+        # readings of the observation just made (step and reset end with _get_obs).
+        info = fetch_logic.pick_place_info(self._last, self.goal, self.height_offset, self.distance_threshold)
+        return {k: v[0] for k, v in info.items()}

@@ -11,5 +11,8 @@ kwargs: {}                # constructor keywords of the task
 policy_keys: [observation, desired_goal]   # what the policy and critic read
 info_keys: [is_success, object_height, grasp]
 success_key: is_success
+backend: gymnasium        # what steps the task: gymnasium (one SyncVectorEnv per worker) or batched
+                          # (N MjData of one MjModel, empower_rl/batched.py; the Fetch tasks only)
+threads: 1                # physics threads per batched env (each collector worker has its own)
 transforms: []            # TorchRL transforms appended to each env after the standard chain, each a
                           # _target_ node (the home of a skill or observation transform)

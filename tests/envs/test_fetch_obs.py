@@ -1,4 +1,4 @@
-"""The cached-index Fetch observation equals gymnasium-robotics' own, entry for entry."""
+"""The Fetch observation from envs.fetch_logic readings equals gymnasium-robotics' own, entry for entry."""
 
 from __future__ import annotations
 

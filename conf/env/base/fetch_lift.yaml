@@ -13,5 +13,8 @@ kwargs: {}                # constructor keywords of the task (reward_scale, heig
 policy_keys: [observation]   # what the policy and critic read
 info_keys: [is_success, object_height, grasp, contact]
 success_key: is_success
+backend: gymnasium        # what steps the task: gymnasium (one SyncVectorEnv per worker) or batched
+                          # (N MjData of one MjModel, empower_rl/batched.py; the Fetch tasks only)
+threads: 1                # physics threads per batched env (each collector worker has its own)
 transforms: []            # TorchRL transforms appended to each env after the standard chain, each a
                           # _target_ node (the home of a skill or observation transform)
