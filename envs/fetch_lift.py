@@ -20,7 +20,7 @@ table, 4-D action (gripper displacement x, y, z and finger command, each in [-1,
   distance condition), ``contact`` (a finger touches the object), ``grasp`` (both do),
   ``extrinsic_reward``, ``is_success`` (1.0 while the reward is positive) and ``tilt``
   (rad, the angle between the object's own z axis and the world's: a standing cylinder that
-  was knocked over reads about pi/2), as numpy scalars;
+  was knocked over reads about pi/2), as numpy scalars (booleans as 0-d bool arrays);
 - resets let the object settle on the table (``settle_substeps`` physics steps with the
   robot held still) so that ``object_state`` after reset is already at rest.
 """
@@ -217,6 +217,5 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
     def _diagnostics(self, r: np.ndarray | None = None) -> dict[str, Any]:
         r = self.readings() if r is None else r
         rest = getattr(self, "rest_height", self.height_offset)
-        # numpy scalars, not Python ones or arrays: TorchRL's info reader reads ``.dtype``;
-        # is_success is float32 as gymnasium-robotics has it.
-        return {k: v[0] for k, v in fetch_logic.lift_info(r, rest, **self.reward_params).items()}
+        # is_success is float32 as gymnasium-robotics has it
+        return fetch_logic.one_env_info(fetch_logic.lift_info(r, rest, **self.reward_params))

@@ -68,7 +68,6 @@ class FetchPickAndPlaceEnv(FetchTaskMixin, MujocoFetchPickAndPlaceEnv):
         }
 
     def _diagnostics(self) -> dict:
-        # numpy scalars, not Python ones: TorchRL's info reader reads ``.dtype``; from the
-        # readings of the observation just made (step and reset end with _get_obs).
+        # from the readings of the observation just made (step and reset end with _get_obs)
         info = fetch_logic.pick_place_info(self._last, self.goal, self.height_offset, self.distance_threshold)
-        return {k: v[0] for k, v in info.items()}
+        return fetch_logic.one_env_info(info)

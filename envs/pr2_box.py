@@ -385,15 +385,15 @@ class PR2BoxEnv(gym.Env):
         grasp = left and right
         reward = self.lift_reward(height, grasp)
         grip_distance = float(np.linalg.norm(self.data.site_xpos[self.grip_site] - self.data.site("object0").xpos))
-        # numpy scalars, not Python ones: TorchRL's info reader reads ``.dtype``;
-        # is_success is float32 as gymnasium-robotics has it.
+        # numpy scalars (TorchRL's info reader reads ``.dtype``), booleans as 0-d bool arrays
+        # (envs.fetch_logic.one_env_info says why); is_success is float32 as gymnasium-robotics has it.
         return {
             "object_height": np.float32(height),
             "grip_distance": np.float32(grip_distance),
-            "contact_left": np.bool_(left),
-            "contact_right": np.bool_(right),
-            "contact": np.bool_(left or right),
-            "grasp": np.bool_(grasp),
+            "contact_left": np.asarray(left, dtype=bool),
+            "contact_right": np.asarray(right, dtype=bool),
+            "contact": np.asarray(left or right, dtype=bool),
+            "grasp": np.asarray(grasp, dtype=bool),
             "extrinsic_reward": np.float32(reward),
             "is_success": np.float32(reward > 0.0),
         }

@@ -1,0 +1,129 @@
+"""The batched backend equals the gymnasium backend, step for step through resets.
+
+Both backends build the same TorchRL env (``empower_rl.envs.make_env``) of a task, one with
+``backend: gymnasium`` (a SyncVectorEnv of the registered classes), one with ``backend:
+batched`` (N MjData of one MjModel). Fed the same seed and the same actions, every entry of
+every step (observations, ``object_state``, goal keys, reward, dones, info entries, the
+transforms' ``step_count`` and ``episode_reward``) must agree within 1e-6 (measured: 0, to
+the last bit, for every task); the actions mix scripted grasp-and-lift moves (so contacts,
+grasps and lift reward happen) with out-of-range random ones (so clipping is exercised),
+and one env is reset alone mid-episode (a partial reset).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+
+import envs
+from empower_rl.batched import BATCHED_TASKS
+from empower_rl.envs import make_env
+from envs.scripted import FetchLiftController
+
+LIFT_KEYS = ["is_success", "object_height", "grasp", "contact"]
+INFO_KEYS = {t: (["is_success", "object_height", "grasp"] if "PickAndPlace" in t else LIFT_KEYS) for t in BATCHED_TASKS}
+N, STEPS, EPISODE = 3, 70, 30
+
+
+def _cfg(task: str, backend: str, **extra) -> dict:
+    return dict(task=task, backend=backend, info_keys=INFO_KEYS[task], max_episode_steps=EPISODE, kwargs={}, **extra)
+
+
+def _compare(a, b, where: str) -> float:
+    worst = 0.0
+    assert set(a.keys(True, True)) == set(b.keys(True, True)), where
+    for k in a.keys(True, True):
+        x, y = a[k], b[k]
+        assert x.dtype == y.dtype and x.shape == y.shape, f"{where} {k}: {x.dtype}{tuple(x.shape)} vs {y.dtype}{tuple(y.shape)}"
+        if x.dtype == torch.bool or not x.is_floating_point():
+            assert torch.equal(x, y), f"{where} {k}"
+        else:
+            d = (x.double() - y.double()).abs().max().item()
+            assert d <= 1e-6, f"{where} {k}: differs by {d:.3g}"
+            worst = max(worst, d)
+    return worst
+
+
+def _actions(td, controllers, rng) -> torch.Tensor:
+    """Scripted moves for even envs, uniform on [-1.5, 1.5] (clipped by the env) for odd ones."""
+    obs = td["observation"].double().numpy()
+    acts = [c({"observation": o}) if i % 2 == 0 else rng.uniform(-1.5, 1.5, 4) for i, (o, c) in enumerate(zip(obs, controllers))]
+    return torch.as_tensor(np.stack(acts), dtype=torch.float32)
+
+
+@pytest.mark.parametrize("task", BATCHED_TASKS)
+@pytest.mark.parametrize("threads", [1, 2])
+def test_batched_backend_equals_gymnasium_step_for_step(task, threads):
+    gym_env = make_env(_cfg(task, "gymnasium"), num_envs=N, seed=11)
+    bat_env = make_env(_cfg(task, "batched", threads=threads), num_envs=N, seed=11)
+    rng = np.random.default_rng(0)
+    try:
+        tds = [gym_env.reset(), bat_env.reset()]
+        _compare(*tds, "reset")
+        controllers = [FetchLiftController() for _ in range(N)]
+        rewarded = grasped = 0
+        for t in range(STEPS):
+            action = _actions(tds[0], controllers, rng)
+            nexts = []
+            for i, env in enumerate((gym_env, bat_env)):
+                tds[i]["action"] = action.clone()
+                nxt, tds[i] = env.step_and_maybe_reset(tds[i])
+                nexts.append(nxt)
+            _compare(nexts[0]["next"], nexts[1]["next"], f"step {t} next")
+            _compare(tds[0], tds[1], f"step {t} after reset")
+            rewarded += int((nexts[1]["next", "reward"] > 0).sum())
+            grasped += int(nexts[1]["next", "grasp"].sum())
+            done = nexts[1]["next", "done"].reshape(-1)
+            for i in np.flatnonzero(done.numpy()):
+                controllers[i] = FetchLiftController()
+            if t == 12:  # a partial reset: env 1 alone
+                mask = torch.tensor([[False], [True], [False]])
+                for i, env in enumerate((gym_env, bat_env)):
+                    tds[i] = env.reset(tds[i].clone().set("_reset", mask))
+                _compare(tds[0], tds[1], "partial reset")
+                controllers[1] = FetchLiftController()
+        assert grasped > 0, f"{task}: no grasp in {STEPS} steps: the comparison missed the contact branch"
+        if "PickAndPlace" not in task:
+            assert rewarded > 0, f"{task}: no lift reward in {STEPS} steps"
+    finally:
+        gym_env.close()
+        bat_env.close()
+
+
+@pytest.mark.parametrize("task", [t for t in BATCHED_TASKS if "PickAndPlace" not in t])
+def test_scripted_lift_earns_reward_on_the_batched_backend(task):
+    """As tests/envs/test_tasks.py's scripted test, on the batched backend: every episode of
+    the grasp-and-lift controller earns reward (reset seeds 0-2 there; env seeds 0-2 here)."""
+    env = make_env(_cfg(task, "batched") | {"max_episode_steps": envs.TASKS[task].max_episode_steps}, num_envs=3, seed=0)
+    try:
+        td = env.reset()
+        controllers = [FetchLiftController() for _ in range(3)]
+        total = torch.zeros(3)
+        for _ in range(envs.TASKS[task].max_episode_steps):
+            td["action"] = torch.as_tensor(np.stack([c({"observation": o}) for c, o in
+                                                     zip(controllers, td["observation"].double().numpy())]), dtype=torch.float32)
+            td = env.step(td)
+            total += td["next", "reward"].reshape(-1)
+            td = td["next"]
+        assert (total > 0).all(), f"{task}: scripted returns {total.tolist()}"
+    finally:
+        env.close()
+
+
+def test_batched_backend_refuses_bad_input():
+    with pytest.raises(ValueError, match=r"env.backend='foo': choose one of gymnasium, batched"):
+        make_env(dict(task="EmpowerRL/FetchBox-v0", backend="foo"), num_envs=1)
+    with pytest.raises(ValueError, match=r"PR2Box-v0.*not supported by the batched backend.*env.backend=gymnasium"):
+        make_env(dict(task="EmpowerRL/PR2Box-v0", backend="batched"), num_envs=1)
+    with pytest.raises(ValueError, match=r"env.info_keys: 'lift' is not an info entry"):
+        make_env(dict(task="EmpowerRL/FetchBox-v0", backend="batched", info_keys=["lift"]), num_envs=1)
+    env = make_env(_cfg("EmpowerRL/FetchBox-v0", "batched"), num_envs=2, seed=0)
+    try:
+        td = env.reset()
+        td["action"] = torch.tensor([[0.0, 0.0, 0.0, float("nan")], [0.0] * 4])
+        with pytest.raises(ValueError, match="non-finite"):
+            env.step(td)
+    finally:
+        env.close()
