@@ -4,7 +4,7 @@
 each of them: one action tensor in, one physics call per env (MuJoCo releases the GIL, so
 ``threads`` > 1 steps envs side by side), one readings row per env, then the task's
 observation, ``object_state``, reward and ``info`` entries computed for all N at once by the
-same array functions the gymnasium classes use (:mod:`envs.fetch_logic`). Resets, actions
+same array functions the gymnasium classes use (:class:`envs.common.BatchedTask`). Resets, actions
 and readings are the task class's own methods applied to each ``MjData``, so the two
 backends agree step for step through resets (``tests/test_batched.py``); each env draws
 from its own generator, seeded ``seed + i`` as gymnasium's ``SyncVectorEnv`` seeds its envs.
@@ -27,8 +27,6 @@ from gymnasium.utils import seeding
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
-
-from envs import fetch_logic
 
 #: the tasks the batched backend steps (the others run on ``backend: gymnasium``)
 BATCHED_TASKS = (
@@ -56,8 +54,8 @@ def _template(task: str, kwargs: Mapping[str, Any]):
     return getattr(importlib.import_module(module), name)(**dict(kwargs))
 
 
-class BatchedFetchEnv(EnvBase):
-    """``num_envs`` copies of a Fetch task (lifting or pick-and-place) as one TorchRL env.
+class BatchedEnv(EnvBase):
+    """``num_envs`` copies of a task (any :class:`envs.common.BatchedTask`) as one TorchRL env.
 
     Keys and specs are those of ``GymWrapper`` around the gymnasium task (observations
     float64 before ``DoubleToFloat``; ``info_keys`` as entries of the env's batch shape;
@@ -82,23 +80,21 @@ class BatchedFetchEnv(EnvBase):
         self.task = task
         self.num_envs = num_envs
         self.tmpl = _template(task, kwargs or {})
-        self.goal_task = task == "EmpowerRL/FetchPickAndPlace-v0"
         self.max_episode_steps = int(max_episode_steps or TASKS[task].max_episode_steps)
         self.model = self.tmpl.model
         self.datas = [mujoco.MjData(self.model) for _ in range(num_envs)]
         self.rngs = [seeding.np_random(None)[0] for _ in range(num_envs)]
-        self.readings = np.zeros((num_envs, fetch_logic.WIDTH))
-        self.rest_height = np.zeros(num_envs)
-        self.goal = np.zeros((num_envs, 3))
-        self.elapsed = np.zeros(num_envs, dtype=np.int64)
-        self.dt = self.tmpl.dt
-        self.rotation = getattr(self.tmpl, "object_rotation", "euler")
-        self.info_keys = list(info_keys)
         self.threads = max(1, int(threads))
-        # contiguous chunks of envs, one per thread, each with its own reader (Jacobian buffers)
+        # contiguous chunks of envs, one per thread, each with its own reader (it has buffers)
         self._chunks = [c for c in np.array_split(np.arange(num_envs), self.threads) if len(c)]
-        self._readers = [fetch_logic.Reader(self.model) for _ in self._chunks]
+        self._readers = [self.tmpl.make_reader() for _ in self._chunks]
+        self.readings = np.zeros((num_envs, self._readers[0].layout.width))
         self._pool = ThreadPoolExecutor(len(self._chunks)) if len(self._chunks) > 1 else None
+        self.elapsed = np.zeros(num_envs, dtype=np.int64)
+        # the episode constants (rest height, goal), [N, ...], from a first reset of each env
+        self.episode: dict[str, np.ndarray] = {}
+        self._run(self._reset_chunk, np.arange(num_envs))
+        self.info_keys = list(info_keys)
         self._make_specs()
 
     # -- specs -------------------------------------------------------------------------
@@ -106,9 +102,10 @@ class BatchedFetchEnv(EnvBase):
         n, f64 = self.num_envs, torch.float64
         space = self.tmpl.observation_space
         obs = {k: Unbounded((n, *space[k].shape), dtype=f64, device=self.device) for k in space.spaces}
+        _, _, info = self.tmpl.batch_outputs(self.readings, self.episode)
         for k in self.info_keys:
-            if k not in self._info(np.zeros((1, fetch_logic.WIDTH)), np.zeros(1), np.zeros((1, 3))):
-                raise ValueError(f"env.info_keys: {k!r} is not an info entry of {self.task}")
+            if k not in info:
+                raise ValueError(f"env.info_keys: {k!r} is not an info entry of {self.task}; it has {', '.join(info)}")
             obs[k] = Unbounded((n,), dtype=_INFO_DTYPES.get(k, torch.float32), device=self.device)
         self.observation_spec = Composite(obs, shape=(n,), device=self.device)
         low = torch.as_tensor(self.tmpl.action_space.low, dtype=torch.float32).expand(n, -1)
@@ -122,26 +119,14 @@ class BatchedFetchEnv(EnvBase):
         self._low = self.tmpl.action_space.low
         self._high = self.tmpl.action_space.high
 
-    # -- what the task computes from readings, for all envs at once ----------------------
-    def _info(self, r: np.ndarray, rest: np.ndarray, goal: np.ndarray) -> dict[str, np.ndarray]:
-        t = self.tmpl
-        if self.goal_task:
-            return fetch_logic.pick_place_info(r, goal, t.height_offset, t.distance_threshold)
-        return fetch_logic.lift_info(r, rest, **t.reward_params)
-
-    def _outputs(self, info: dict[str, np.ndarray]) -> TensorDict:
-        r = self.readings
-        out = {
-            "observation": fetch_logic.observation(r, self.dt),
-            "object_state": fetch_logic.object_state(r, self.dt, self.rotation),
-        }
-        if self.goal_task:
-            out["achieved_goal"] = fetch_logic.col(r, "object_pos").copy()
-            out["desired_goal"] = self.goal.copy()
+    def _outputs(self) -> tuple[TensorDict, np.ndarray]:
+        obs, reward, info = self.tmpl.batch_outputs(self.readings, self.episode)
+        out = dict(obs)
         for k in self.info_keys:
             out[k] = info[k]
-        return TensorDict({k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in out.items()},
-                          batch_size=self.batch_size, device=self.device)
+        td = TensorDict({k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in out.items()},
+                        batch_size=self.batch_size, device=self.device)
+        return td, reward
 
     # -- physics, per env, in chunks (one per thread) -------------------------------------
     def _run(self, fn, envs: np.ndarray, *args) -> None:
@@ -160,11 +145,13 @@ class BatchedFetchEnv(EnvBase):
             reader(datas[i], r[i])
 
     def _reset_chunk(self, envs, reader) -> None:
-        t, datas, r = self.tmpl, self.datas, self.readings
+        tmpl, datas, r = self.tmpl, self.datas, self.readings
         for i in envs:
-            t.reset_physics(datas[i], self.rngs[i])
-            if self.goal_task:
-                self.goal[i] = t.sample_goal(self.rngs[i])
+            constants = tmpl.reset_episode(datas[i], self.rngs[i])
+            for k, v in constants.items():
+                if k not in self.episode:
+                    self.episode[k] = np.zeros((self.num_envs, *np.shape(v)))
+                self.episode[k][i] = v
             reader(datas[i], r[i])
 
     # -- EnvBase -------------------------------------------------------------------------
@@ -172,9 +159,8 @@ class BatchedFetchEnv(EnvBase):
         mask = None if tensordict is None else tensordict.get("_reset", None)
         envs = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask.reshape(-1).cpu().numpy())
         self._run(self._reset_chunk, envs)
-        self.rest_height[envs] = fetch_logic.col(self.readings, "object_pos")[envs, 2]
         self.elapsed[envs] = 0
-        out = self._outputs(self._info(self.readings, self.rest_height, self.goal))
+        out, _ = self._outputs()
         zeros = torch.zeros((self.num_envs, 1), dtype=torch.bool, device=self.device)
         out.update({"done": zeros, "terminated": zeros.clone(), "truncated": zeros.clone()})
         return out
@@ -187,13 +173,7 @@ class BatchedFetchEnv(EnvBase):
         action = np.clip(action, self._low, self._high)
         self._run(self._step_chunk, np.arange(self.num_envs), action)
         self.elapsed += 1
-        info = self._info(self.readings, self.rest_height, self.goal)
-        if self.goal_task:
-            reward = fetch_logic.goal_reward(fetch_logic.col(self.readings, "object_pos"), self.goal,
-                                             self.tmpl.distance_threshold)
-        else:
-            reward = info["extrinsic_reward"]
-        out = self._outputs(info)
+        out, reward = self._outputs()
         truncated = torch.from_numpy(self.elapsed >= self.max_episode_steps).reshape(-1, 1)
         out.update({
             "reward": torch.from_numpy(np.asarray(reward, dtype=np.float32)).reshape(-1, 1),

@@ -96,9 +96,9 @@ def make_env(
     info_keys = list(env_cfg.get("info_keys", ()))
     backend = env_cfg.get("backend", "gymnasium")
     if backend == "batched":
-        from empower_rl.batched import BatchedFetchEnv
+        from empower_rl.batched import BatchedEnv
 
-        base = BatchedFetchEnv(env_cfg["task"], num_envs, kwargs=env_cfg.get("kwargs") or {},
+        base = BatchedEnv(env_cfg["task"], num_envs, kwargs=env_cfg.get("kwargs") or {},
                                max_episode_steps=env_cfg.get("max_episode_steps"), info_keys=info_keys,
                                threads=env_cfg.get("threads", 1), device=device)
     elif backend == "gymnasium":

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Protocol
+
 import mujoco
 import numpy as np
 from gymnasium_robotics.utils import mujoco_utils, rotations
@@ -9,6 +12,79 @@ from gymnasium_robotics.utils import mujoco_utils, rotations
 OBJECT_STATE_DIM = 12
 #: ``object_state`` width for each rotation representation (``object_rotation=``).
 OBJECT_STATE_DIMS = {"euler": 12, "matrix": 15}
+
+
+class BatchedTask(Protocol):
+    """What a task class offers the batched backend (``empower_rl.batched``), each written
+    against an explicit ``MjData`` so the gymnasium class and the backend share it:
+
+    - ``model``, ``dt``, ``action_space``, ``observation_space``: as the gymnasium env has them;
+    - ``make_reader()``: a callable ``(data, out)`` writing one readings row (its ``layout``);
+    - ``reset_episode(data, rng)``: reset ``data`` drawing from ``rng`` as the gymnasium
+      reset draws from ``np_random``; returns the episode's constants (rest height, goal);
+    - ``step_physics(data, action)``: one control step of a clipped action;
+    - ``batch_outputs(readings, episode)``: ``(observations, reward, info)`` for ``[N, width]``
+      readings and ``[N, ...]`` episode constants, each a dict of ``[N, ...]`` arrays.
+    """
+
+    model: mujoco.MjModel
+    dt: float
+
+    def make_reader(self) -> Callable[[mujoco.MjData, np.ndarray], None]: ...
+
+    def reset_episode(self, data: mujoco.MjData, rng: np.random.Generator) -> dict[str, np.ndarray]: ...
+
+    def step_physics(self, data: mujoco.MjData, action: np.ndarray) -> None: ...
+
+    def batch_outputs(self, readings: np.ndarray, episode: dict[str, np.ndarray]) -> tuple[dict, np.ndarray, dict]: ...
+
+
+class Layout:
+    """Named columns of a readings row: what a task reads from an ``MjData`` after a step,
+    as one float64 row per env (``fields``: ``(name, width)`` pairs, in order)."""
+
+    def __init__(self, fields: tuple[tuple[str, int], ...]):
+        self.fields = fields
+        self.slices: dict[str, slice] = {}
+        start = 0
+        for name, width in fields:
+            self.slices[name] = slice(start, start + width)
+            start += width
+        self.width = start
+
+    def col(self, r: np.ndarray, name: str) -> np.ndarray:
+        """The ``name`` columns of readings ``r`` (``[..., width]``)."""
+        return r[..., self.slices[name]]
+
+
+#: the readings every object task has: the object site's position, rotation matrix
+#: (row-major) and ``mj_objectVelocity`` ([angular, linear], world frame, per second)
+OBJECT_FIELDS = (("object_pos", 3), ("object_mat", 9), ("object_vel6", 6))
+
+
+def read_object(model: mujoco.MjModel, data: mujoco.MjData, site: int, out: np.ndarray, layout: Layout) -> None:
+    """Write the :data:`OBJECT_FIELDS` of site ``site`` into the readings row ``out``."""
+    s = layout.slices
+    out[s["object_pos"]] = data.site_xpos[site]
+    out[s["object_mat"]] = data.site_xmat[site]
+    mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site, out[s["object_vel6"]], 0)
+
+
+def object_state_of(r: np.ndarray, layout: Layout, dt: float, rotation: str = "euler") -> np.ndarray:
+    """The paper's extrinsic state s^ex from readings ``r`` (``[..., width]``), ``[..., 12]``
+    (``"euler"``) or ``[..., 15]`` (``"matrix"``); :func:`object_state` says what it holds."""
+    mat = layout.col(r, "object_mat").reshape(*r.shape[:-1], 3, 3)
+    if rotation == "euler":
+        rot = rotations.mat2euler(mat)
+    elif rotation == "matrix":
+        rot = np.swapaxes(mat[..., :, :2], -1, -2).reshape(*r.shape[:-1], 6)
+    else:
+        raise ValueError(f"object_rotation={rotation!r}: choose one of {', '.join(OBJECT_STATE_DIMS)}")
+    vel = layout.col(r, "object_vel6")
+    return np.concatenate([layout.col(r, "object_pos"), rot, vel[..., 3:] * dt, vel[..., :3] * dt], axis=-1)
+
+
+_OBJECT = Layout(OBJECT_FIELDS)
 
 
 def object_state(model: mujoco.MjModel, data: mujoco.MjData, site: str, dt: float,
@@ -26,19 +102,13 @@ def object_state(model: mujoco.MjModel, data: mujoco.MjData, site: str, dt: floa
     are what the Fetch observation carries, but they are singular at ±90° pitch: a cube
     tipped onto a side face rests exactly there, and its resting Euler x and z then jump by up
     to 0.17 rad from step to step (measured), which a forward model reads as motion.
+
+    The tasks compute it from their readings rows (:func:`object_state_of`); this reads
+    one ``MjData`` the same way.
     """
-    site_id = model.site(site).id
-    vel = np.zeros(6)  # [angular, linear], world frame (flg_local=0)
-    mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site_id, vel, 0)
-    pos = data.site_xpos[site_id]
-    mat = data.site_xmat[site_id].reshape(3, 3)
-    if rotation == "euler":
-        rot = rotations.mat2euler(mat)
-    elif rotation == "matrix":
-        rot = mat[:, :2].T.reshape(-1)
-    else:
-        raise ValueError(f"object_rotation={rotation!r}: choose one of {', '.join(OBJECT_STATE_DIMS)}")
-    return np.concatenate([pos, rot, vel[3:] * dt, vel[:3] * dt])
+    r = np.empty(_OBJECT.width)
+    read_object(model, data, model.site(site).id, r, _OBJECT)
+    return object_state_of(r, _OBJECT, dt, rotation)
 
 
 def check_action(task: str, action: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:

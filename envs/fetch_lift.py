@@ -173,36 +173,20 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
         ``achieved_goal``/``desired_goal`` keys; the lift reward is :meth:`lift_reward`."""
         raise AttributeError(f"{self.TASK_ID} is not goal-conditioned: it has no compute_reward; see lift_reward")
 
-    # -- gymnasium API --------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        # GoalEnv.reset insists on goal keys; lifting has none, so seed through gym.Env.
-        gym.Env.reset(self, seed=seed)
-        while not self._reset_sim():
-            pass
-        self.goal = np.zeros(0)
-        r = self.readings()
-        self.rest_height = float(fetch_logic.col(r, "object_pos")[0, 2])
-        if self.render_mode == "human":
-            self.render()
-        return self._observe(r), self._diagnostics(r)
+    # -- the batched-task methods (envs.common.BatchedTask) -------------------------------
+    def reset_episode(self, data: mujoco.MjData, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """Reset ``data``; the episode's constant is the object's resting centre height."""
+        self.reset_physics(data, rng)
+        return {"rest_height": np.asarray(data.site_xpos[self.reader.obj][2])}
 
-    def step(self, action: np.ndarray):
-        action = check_action(self.TASK_ID, action, self.action_space.shape)
-        action = np.clip(action, self.action_space.low, self.action_space.high)
-        self.step_physics(self.data, action)
-        if self.render_mode == "human":
-            self.render()
-        r = self.readings()
-        info = self._diagnostics(r)
-        return self._observe(r), float(info["extrinsic_reward"]), False, False, info
-
-    # -- observation, reward, diagnostics: envs.fetch_logic, on this env's readings --------
-    def _observe(self, r: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        r = self.readings() if r is None else r
-        return {
-            "observation": fetch_logic.observation(r, self.dt)[0],
-            "object_state": fetch_logic.object_state(r, self.dt, self.object_rotation)[0],
+    def batch_outputs(self, r: np.ndarray, episode: dict[str, np.ndarray]):
+        """Observations, lift reward and ``info`` for readings ``[N, width]``."""
+        obs = {
+            "observation": fetch_logic.observation(r, self.dt),
+            "object_state": fetch_logic.object_state(r, self.dt, self.object_rotation),
         }
+        info = fetch_logic.lift_info(r, episode["rest_height"], **self.reward_params)
+        return obs, info["extrinsic_reward"], info
 
     @property
     def reward_params(self) -> dict[str, float]:
@@ -214,8 +198,36 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
         """The paper's sparse lift reward for a lift ``height`` (m) and grip distance (m)."""
         return float(fetch_logic.lift_reward(height, grip_distance, **self.reward_params))
 
-    def _diagnostics(self, r: np.ndarray | None = None) -> dict[str, Any]:
-        r = self.readings() if r is None else r
-        rest = getattr(self, "rest_height", self.height_offset)
+    # -- gymnasium API: the same methods on this env's MjData ------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        # GoalEnv.reset insists on goal keys; lifting has none, so seed through gym.Env.
+        gym.Env.reset(self, seed=seed)
+        self.episode = self.reset_episode(self.data, self.np_random)
+        self.rest_height = float(self.episode["rest_height"])
+        self.goal = np.zeros(0)
+        if self.render_mode == "human":
+            self.render()
+        obs, _, info = self._outputs()
+        return obs, info
+
+    def step(self, action: np.ndarray):
+        action = check_action(self.TASK_ID, action, self.action_space.shape)
+        action = np.clip(action, self.action_space.low, self.action_space.high)
+        self.step_physics(self.data, action)
+        if self.render_mode == "human":
+            self.render()
+        obs, reward, info = self._outputs()
+        return obs, float(reward), False, False, info
+
+    def _outputs(self):
+        """``batch_outputs`` for this env alone: arrays of one, as one env's values."""
+        rest = getattr(self, "rest_height", self.height_offset)  # before the first reset: the setup's
+        obs, reward, info = self.batch_outputs(self.readings(), {"rest_height": np.array([rest])})
         # is_success is float32 as gymnasium-robotics has it
-        return fetch_logic.one_env_info(fetch_logic.lift_info(r, rest, **self.reward_params))
+        return {k: v[0] for k, v in obs.items()}, reward[0], fetch_logic.one_env_info(info)
+
+    def _observe(self) -> dict[str, np.ndarray]:
+        return self._outputs()[0]
+
+    def _diagnostics(self) -> dict[str, Any]:
+        return self._outputs()[2]

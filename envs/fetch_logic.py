@@ -1,13 +1,13 @@
 """The Fetch tasks as array functions of the simulator state: one definition for both backends.
 
 Each Fetch task (box, cylinder, sphere lifting; pick-and-place) reads the same few numbers
-from an ``MjData`` after a step: :func:`read` writes them into one row of a float64 array
-(``READINGS`` names its columns). Everything a task returns, the 25-D observation,
+from an ``MjData`` after a step: a :class:`Reader` writes them into one row of a float64
+array (:data:`FETCH` names its columns). Everything a task returns, the 25-D observation,
 ``object_state``, the lift reward, contacts, tilt, success, is then computed from those rows
 by vectorized functions, for one env (the gymnasium classes, a ``[1, R]`` array) or for N
 (the batched backend, ``[N, R]``), so the two backends share one definition and agree to
-the last bit. The physics writes (an action, a reset) are the ``apply_action`` and
-``reset_physics`` methods of the task classes, which take an ``MjData`` for the same reason.
+the last bit. The physics writes (an action, a reset) are methods of the task classes
+that take an ``MjData`` for the same reason; :class:`envs.common.BatchedTask` lists them.
 """
 
 from __future__ import annotations
@@ -18,37 +18,30 @@ import mujoco
 import numpy as np
 from gymnasium_robotics.utils import rotations
 
-from envs.common import settle_fetch_object
+from envs.common import OBJECT_FIELDS, Layout, object_state_of, read_object, settle_fetch_object
 
-#: columns of a readings row: (name, width); velocities are world-frame, per second
-READINGS = (
-    ("grip_pos", 3),  # site robot0:grip
-    ("grip_velp", 3),  # its linear velocity (site Jacobian times qvel)
-    ("object_pos", 3),  # site object0
-    ("object_mat", 9),  # its rotation matrix, row-major
-    ("object_velp", 3),  # its linear velocity (site Jacobian times qvel)
-    ("object_velr", 3),  # its angular velocity (site Jacobian times qvel)
-    ("finger_qpos", 2),  # the two finger joints
-    ("finger_qvel", 2),
-    ("object_vel6", 6),  # mj_objectVelocity of the object site: [angular, linear], world frame
-    ("touching", 1),  # how many finger bodies touch the object (0, 1, 2)
+#: a Fetch task's readings row; velocities are world-frame, per second
+FETCH = Layout(
+    (
+        ("grip_pos", 3),  # site robot0:grip
+        ("grip_velp", 3),  # its linear velocity (site Jacobian times qvel)
+        *OBJECT_FIELDS,  # site object0: position, rotation matrix, mj_objectVelocity
+        ("object_velp", 3),  # its linear velocity (site Jacobian times qvel)
+        ("object_velr", 3),  # its angular velocity (site Jacobian times qvel)
+        ("finger_qpos", 2),  # the two finger joints
+        ("finger_qvel", 2),
+        ("touching", 1),  # how many finger bodies touch the object (0, 1, 2)
+    )
 )
-_SLICES: dict[str, slice] = {}
-_start = 0
-for _name, _width in READINGS:
-    _SLICES[_name] = slice(_start, _start + _width)
-    _start += _width
 #: width of a readings row
-WIDTH = _start
-
-
-def col(readings: np.ndarray, name: str) -> np.ndarray:
-    """The ``name`` columns of ``readings`` (``[..., R]``): ``[..., width]``."""
-    return readings[..., _SLICES[name]]
+WIDTH = FETCH.width
+col = FETCH.col
 
 
 class Reader:
     """Reads a Fetch model's readings row from an ``MjData``; the ids are found once."""
+
+    layout = FETCH
 
     def __init__(self, model: mujoco.MjModel):
         self.model = model
@@ -67,19 +60,17 @@ class Reader:
     def __call__(self, data: mujoco.MjData, out: np.ndarray) -> None:
         """Write ``data``'s readings into ``out`` (a ``[R]`` float64 row). Not thread-safe:
         give each thread its own reader."""
-        m, s = self.model, _SLICES
+        m, s = self.model, FETCH.slices
         jacp, jacr = self._jacp, self._jacr
         out[s["grip_pos"]] = data.site_xpos[self.grip]
         mujoco.mj_jacSite(m, data, jacp, None, self.grip)
         out[s["grip_velp"]] = jacp @ data.qvel
-        out[s["object_pos"]] = data.site_xpos[self.obj]
-        out[s["object_mat"]] = data.site_xmat[self.obj]
+        read_object(m, data, self.obj, out, FETCH)
         mujoco.mj_jacSite(m, data, jacp, jacr, self.obj)
         out[s["object_velp"]] = jacp @ data.qvel
         out[s["object_velr"]] = jacr @ data.qvel
         out[s["finger_qpos"]] = data.qpos[self.finger_qpos]
         out[s["finger_qvel"]] = data.qvel[self.finger_dofs]
-        mujoco.mj_objectVelocity(m, data, mujoco.mjtObj.mjOBJ_SITE, self.obj, out[s["object_vel6"]], 0)
         out[s["touching"]] = touching(data, m.geom_bodyid, self.is_finger_geom, self.obj_body)
 
 
@@ -102,9 +93,9 @@ def one_env_info(info: dict[str, np.ndarray]) -> dict[str, Any]:
     return {k: np.asarray(v[0]) if v.dtype == np.bool_ else v[0] for k, v in info.items()}
 
 
-def read(reader: Reader, data: mujoco.MjData) -> np.ndarray:
-    """One env's readings as a ``[1, R]`` array (the gymnasium classes' batch of one)."""
-    out = np.empty((1, WIDTH))
+def read(reader, data: mujoco.MjData) -> np.ndarray:
+    """One env's readings as a ``[1, width]`` array (the gymnasium classes' batch of one)."""
+    out = np.empty((1, reader.layout.width))
     reader(data, out[0])
     return out
 
@@ -135,17 +126,8 @@ def observation(r: np.ndarray, dt: float) -> np.ndarray:
 
 
 def object_state(r: np.ndarray, dt: float, rotation: str = "euler") -> np.ndarray:
-    """The paper's extrinsic state s^ex of the object, ``[..., 12]`` (``"euler"``) or
-    ``[..., 15]`` (``"matrix"``); see :func:`envs.common.object_state`, which this equals."""
-    mat = col(r, "object_mat").reshape(*r.shape[:-1], 3, 3)
-    if rotation == "euler":
-        rot = rotations.mat2euler(mat)
-    elif rotation == "matrix":
-        rot = np.swapaxes(mat[..., :, :2], -1, -2).reshape(*r.shape[:-1], 6)
-    else:
-        raise ValueError(f"object_rotation={rotation!r}: choose one of euler, matrix")
-    vel = col(r, "object_vel6")
-    return np.concatenate([col(r, "object_pos"), rot, vel[..., 3:] * dt, vel[..., :3] * dt], axis=-1)
+    """The paper's extrinsic state s^ex of the object (:func:`envs.common.object_state`)."""
+    return object_state_of(r, FETCH, dt, rotation)
 
 
 def lift_reward(height, grip_distance, *, reward_scale: float, height_threshold: float, grasp_distance: float):
@@ -247,8 +229,12 @@ class FetchTaskMixin:
     @property
     def reader(self) -> Reader:
         if self._reader is None:
-            self._reader = Reader(self.model)
+            self._reader = self.make_reader()
         return self._reader
+
+    def make_reader(self) -> Reader:
+        """A new reader of this task's readings rows (one per thread: it has buffers)."""
+        return Reader(self.model)
 
     def reset_physics(self, data: mujoco.MjData, rng: np.random.Generator) -> None:
         """gymnasium-robotics' Fetch ``_reset_sim`` on ``data``, then let the object settle

@@ -58,16 +58,31 @@ class FetchPickAndPlaceEnv(FetchTaskMixin, MujocoFetchPickAndPlaceEnv):
         info.update(self._diagnostics())
         return obs, info
 
-    def _get_obs(self):
-        r = self._last = self.readings()
-        return {
-            "observation": fetch_logic.observation(r, self.dt)[0],
-            "achieved_goal": fetch_logic.col(r, "object_pos")[0].copy(),
-            "desired_goal": self.goal.copy(),
-            "object_state": fetch_logic.object_state(r, self.dt)[0],
+    # -- the batched-task methods (envs.common.BatchedTask) -------------------------------
+    def reset_episode(self, data, rng) -> dict[str, np.ndarray]:
+        """Reset ``data``, then draw the goal (in gymnasium-robotics' order of draws)."""
+        self.reset_physics(data, rng)
+        return {"goal": self.sample_goal(rng)}
+
+    def batch_outputs(self, r: np.ndarray, episode: dict[str, np.ndarray]):
+        """Observations (goal keys too), 0/1 reward and ``info`` for readings ``[N, width]``."""
+        achieved, goal = fetch_logic.col(r, "object_pos").copy(), episode["goal"]
+        obs = {
+            "observation": fetch_logic.observation(r, self.dt),
+            "achieved_goal": achieved,
+            "desired_goal": goal.copy(),
+            "object_state": fetch_logic.object_state(r, self.dt),
         }
+        info = fetch_logic.pick_place_info(r, goal, self.height_offset, self.distance_threshold)
+        return obs, fetch_logic.goal_reward(achieved, goal, self.distance_threshold), info
+
+    # -- gymnasium-robotics' hooks, through the same methods -------------------------------
+    def _get_obs(self):
+        # upstream's constructor observes once before any goal is drawn (self.goal is empty)
+        goal = self.goal if self.goal.size else np.zeros(3)
+        obs, _, self._info = self.batch_outputs(self.readings(), {"goal": goal[None]})
+        return {k: v[0] for k, v in obs.items()} | {"desired_goal": self.goal.copy()}
 
     def _diagnostics(self) -> dict:
-        # from the readings of the observation just made (step and reset end with _get_obs)
-        info = fetch_logic.pick_place_info(self._last, self.goal, self.height_offset, self.distance_threshold)
-        return fetch_logic.one_env_info(info)
+        # the info of the observation just made (step and reset end with _get_obs)
+        return fetch_logic.one_env_info(self._info)

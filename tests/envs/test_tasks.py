@@ -91,8 +91,10 @@ def test_torchrl_check_env_specs_with_the_configured_info_keys(task_env):
     task, plain = task_env
     keys = _info_keys(task)
     _, info = plain.reset(seed=0)
-    # TorchRL's reader reads each value's ``.dtype``: info must hold numpy scalars.
-    assert all(isinstance(info[k], np.generic) for k in keys), {k: type(info[k]) for k in keys}
+    # TorchRL's reader reads each value's ``.dtype``: info holds numpy scalars, and booleans as
+    # 0-d bool arrays (gymnasium's SyncVectorEnv stacks np.bool_ into object arrays).
+    assert all(isinstance(info[k], np.generic) or (isinstance(info[k], np.ndarray) and info[k].shape == ()
+                                                  and info[k].dtype == bool) for k in keys), {k: type(info[k]) for k in keys}
     spec = Composite({k: Unbounded((), dtype=torch.as_tensor(info[k]).dtype) for k in keys})
     gym_env = GymEnv(task)
     gym_env.set_info_dict_reader(default_info_dict_reader(keys, spec=spec))
