@@ -34,8 +34,9 @@ BATCHED_TASKS = (
     "EmpowerRL/FetchCylinder-v0",
     "EmpowerRL/FetchSphere-v0",
     "EmpowerRL/FetchPickAndPlace-v0",
+    "EmpowerRL/PR2Box-v0",
 )
-_INFO_DTYPES = {"grasp": torch.bool, "contact": torch.bool, "near": torch.bool}
+_INFO_DTYPES = {k: torch.bool for k in ("grasp", "contact", "near", "contact_left", "contact_right")}
 
 
 def check_task(task: str) -> None:

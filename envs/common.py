@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol
+from typing import Any, Protocol
 
 import mujoco
 import numpy as np
@@ -109,6 +109,14 @@ def object_state(model: mujoco.MjModel, data: mujoco.MjData, site: str, dt: floa
     r = np.empty(_OBJECT.width)
     read_object(model, data, model.site(site).id, r, _OBJECT)
     return object_state_of(r, _OBJECT, dt, rotation)
+
+
+def one_env_info(info: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Entry 0 of batched ``info`` arrays, as a gymnasium task's ``info``: numpy scalars (TorchRL's
+    info reader reads ``.dtype``), except booleans, which are 0-d bool arrays: gymnasium's
+    ``SyncVectorEnv`` stacks those into bool arrays, but ``np.bool_`` scalars into object
+    arrays, whose missing entries after a partial reset (``None``) no tensor can hold."""
+    return {k: np.asarray(v[0]) if v.dtype == np.bool_ else v[0] for k, v in info.items()}
 
 
 def check_action(task: str, action: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:

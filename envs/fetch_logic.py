@@ -12,13 +12,11 @@ that take an ``MjData`` for the same reason; :class:`envs.common.BatchedTask` li
 
 from __future__ import annotations
 
-from typing import Any
-
 import mujoco
 import numpy as np
 from gymnasium_robotics.utils import rotations
 
-from envs.common import OBJECT_FIELDS, Layout, object_state_of, read_object, settle_fetch_object
+from envs.common import OBJECT_FIELDS, Layout, object_state_of, one_env_info, read_object, settle_fetch_object  # noqa: F401
 
 #: a Fetch task's readings row; velocities are world-frame, per second
 FETCH = Layout(
@@ -83,14 +81,6 @@ def touching(data: mujoco.MjData, geom_body: np.ndarray, is_finger_geom: np.ndar
     hit1 = is_finger_geom[g[:, 0]] & (bodies[:, 1] == obj_body)
     hit2 = is_finger_geom[g[:, 1]] & (bodies[:, 0] == obj_body)
     return len(set(bodies[hit1, 0].tolist()) | set(bodies[hit2, 1].tolist()))
-
-
-def one_env_info(info: dict[str, np.ndarray]) -> dict[str, Any]:
-    """Entry 0 of batched ``info`` arrays, as a gymnasium task's ``info``: numpy scalars (TorchRL's
-    info reader reads ``.dtype``), except booleans, which are 0-d bool arrays: gymnasium's
-    ``SyncVectorEnv`` stacks those into bool arrays, but ``np.bool_`` scalars into object
-    arrays, whose missing entries after a partial reset (``None``) no tensor can hold."""
-    return {k: np.asarray(v[0]) if v.dtype == np.bool_ else v[0] for k, v in info.items()}
 
 
 def read(reader, data: mujoco.MjData) -> np.ndarray:

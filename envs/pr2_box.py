@@ -49,7 +49,15 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from envs.common import OBJECT_STATE_DIM, check_action, object_state
+from envs.common import (
+    OBJECT_FIELDS,
+    OBJECT_STATE_DIM,
+    Layout,
+    check_action,
+    object_state_of,
+    one_env_info,
+    read_object,
+)
 
 TASK_ID = "EmpowerRL/PR2Box-v0"
 MAX_EPISODE_STEPS = 100
@@ -99,6 +107,64 @@ CAMERA_CONFIG = {
     "elevation": -22.0,
     "lookat": np.array([0.4, -0.15, 0.8]),
 }
+
+
+#: the PR2 task's readings row (envs.common.Layout); velocities per second
+PR2 = Layout(
+    (
+        ("arm_qpos", 7),
+        ("arm_qvel", 7),
+        ("finger_qpos", 4),
+        ("finger_qvel", 4),
+        *OBJECT_FIELDS,  # site object0: position, rotation matrix, mj_objectVelocity
+        ("grip_pos", 3),  # the site between the fingertips
+        ("contact_left", 1),  # 1.0 while the left finger touches the box
+        ("contact_right", 1),
+    )
+)
+
+
+class PR2Reader:
+    """Reads the PR2 task's readings row from an ``MjData`` (indices of the task ``env``)."""
+
+    layout = PR2
+
+    def __init__(self, env: PR2BoxEnv):
+        self.env = env
+        self.obj_site = env.model.site("object0").id
+
+    def __call__(self, data: mujoco.MjData, out: np.ndarray) -> None:
+        e, s = self.env, PR2.slices
+        out[s["arm_qpos"]] = data.qpos[e.arm_qpos]
+        out[s["arm_qvel"]] = data.qvel[e.arm_dofs]
+        out[s["finger_qpos"]] = data.qpos[e.finger_qpos]
+        out[s["finger_qvel"]] = data.qvel[e.finger_dofs]
+        read_object(e.model, data, self.obj_site, out, PR2)
+        out[s["grip_pos"]] = data.site_xpos[e.grip_site]
+        out[s["contact_left"]], out[s["contact_right"]] = e.finger_contacts(data)
+
+
+def pr2_outputs(r: np.ndarray, rest_height, dt: float, *, reward_scale: float, height_threshold: float):
+    """Observations, reward and ``info`` of the PR2 task for readings ``[..., width]``."""
+    obj = object_state_of(r, PR2, dt)
+    obs = np.concatenate([PR2.col(r, "arm_qpos"), PR2.col(r, "arm_qvel") * dt, PR2.col(r, "finger_qpos"),
+                          PR2.col(r, "finger_qvel") * dt, obj], axis=-1)
+    height = PR2.col(r, "object_pos")[..., 2] - rest_height
+    left, right = PR2.col(r, "contact_left")[..., 0] > 0, PR2.col(r, "contact_right")[..., 0] > 0
+    grasp = left & right
+    reward = np.where(grasp & (height >= height_threshold), reward_scale * (height - height_threshold), 0.0)
+    grip_distance = np.linalg.norm(PR2.col(r, "grip_pos") - PR2.col(r, "object_pos"), axis=-1)
+    info = {
+        "object_height": height.astype(np.float32),
+        "grip_distance": grip_distance.astype(np.float32),
+        "contact_left": left,
+        "contact_right": right,
+        "contact": left | right,
+        "grasp": grasp,
+        "extrinsic_reward": reward.astype(np.float32),
+        "is_success": (reward > 0.0).astype(np.float32),
+    }
+    return {"observation": obs, "object_state": obj}, reward, info
 
 
 def robosuite_models_dir() -> str:
@@ -277,6 +343,7 @@ class PR2BoxEnv(gym.Env):
         self._right_finger = np.zeros(m.nbody, dtype=bool)
         for mask, names in ((self._left_finger, LEFT_FINGER_BODIES), (self._right_finger, RIGHT_FINGER_BODIES)):
             mask[[m.body(ROBOT_PREFIX + GRIPPER_PREFIX + b).id for b in names]] = True
+        self._reader: PR2Reader | None = None
         self.home_qpos = self._solve_home()
         self.rest_height = BOX_DROP_Z
 
@@ -311,59 +378,72 @@ class PR2BoxEnv(gym.Env):
             q[self.arm_qpos] = np.clip(q[self.arm_qpos] + dq, lo, hi)
         return q[self.arm_qpos].copy()
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        d = self.data
-        mujoco.mj_resetData(self.model, d)
-        d.qpos[self.arm_qpos] = self.home_qpos
-        d.qpos[self.finger_qpos] = FINGER_OPEN
-        d.ctrl[self.arm_act] = self.home_qpos
-        d.ctrl[self.finger_act] = FINGER_OPEN
-        xy = OBJECT_CENTRE + self.np_random.uniform(-self.obj_range, self.obj_range, size=2)
+    # -- the batched-task methods (envs.common.BatchedTask), on an explicit MjData --------
+    def make_reader(self) -> PR2Reader:
+        """A new reader of this task's readings rows."""
+        return PR2Reader(self)
+
+    def reset_episode(self, data: mujoco.MjData, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """Reset ``data`` (the box drawn from ``rng``); the constant is its resting height."""
+        mujoco.mj_resetData(self.model, data)
+        data.qpos[self.arm_qpos] = self.home_qpos
+        data.qpos[self.finger_qpos] = FINGER_OPEN
+        data.ctrl[self.arm_act] = self.home_qpos
+        data.ctrl[self.finger_act] = FINGER_OPEN
+        xy = OBJECT_CENTRE + rng.uniform(-self.obj_range, self.obj_range, size=2)
         # Placed at a constant height, never at the last episode's settled one
         # (``rest_height``): a reset with a seed must not depend on the env's history.
-        d.qpos[self.object_qpos : self.object_qpos + 7] = [*xy, BOX_DROP_Z, 1.0, 0.0, 0.0, 0.0]
+        data.qpos[self.object_qpos : self.object_qpos + 7] = [*xy, BOX_DROP_Z, 1.0, 0.0, 0.0, 0.0]
         # Let contacts settle, then zero the box's residual velocity, so the first
         # object_state is the box at rest and robot motion alone leaves it unchanged.
-        mujoco.mj_step(self.model, d, nstep=self.settle_substeps)
-        d.qvel[self.object_dof : self.object_dof + 6] = 0.0
-        mujoco.mj_forward(self.model, d)
-        self.rest_height = float(d.site("object0").xpos[2])
+        mujoco.mj_step(self.model, data, nstep=self.settle_substeps)
+        data.qvel[self.object_dof : self.object_dof + 6] = 0.0
+        mujoco.mj_forward(self.model, data)
+        return {"rest_height": np.asarray(data.site("object0").xpos[2])}
+
+    def step_physics(self, data: mujoco.MjData, action: np.ndarray) -> None:
+        """One control step of a clipped action: joint targets displaced from where the joints
+        are (not from the last target, so a blocked joint never winds up)."""
+        data.ctrl[self.arm_act] = data.qpos[self.arm_qpos] + self.joint_step * action[:7]
+        data.ctrl[self.finger_act] = data.qpos[self.finger_qpos[[0, 2]]] + self.finger_step * action[7]
+        lo, hi = self.model.actuator_ctrlrange.T
+        np.clip(data.ctrl, lo, hi, out=data.ctrl)
+        mujoco.mj_step(self.model, data, nstep=self.n_substeps)
+
+    def batch_outputs(self, r: np.ndarray, episode: dict[str, np.ndarray]):
+        """Observations, reward and ``info`` for readings ``[N, width]`` (:func:`pr2_outputs`)."""
+        return pr2_outputs(r, episode["rest_height"], self.dt, reward_scale=self.reward_scale,
+                           height_threshold=self.height_threshold)
+
+    # -- gymnasium API: the same methods on this env's MjData -------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self.rest_height = float(self.reset_episode(self.data, self.np_random)["rest_height"])
         if self.render_mode == "human":
             self.render()
-        return self._observe(), self._diagnostics()
+        obs, _, info = self._outputs()
+        return obs, info
 
-    # -- step -----------------------------------------------------------------------------
     def step(self, action: np.ndarray):
         action = check_action(TASK_ID, action, self.action_space.shape)
-        action = np.clip(action, -1.0, 1.0)
-        d = self.data
-        # Targets are displacements from where the joints are (not from the last target),
-        # so a blocked joint never winds up.
-        d.ctrl[self.arm_act] = d.qpos[self.arm_qpos] + self.joint_step * action[:7]
-        d.ctrl[self.finger_act] = d.qpos[self.finger_qpos[[0, 2]]] + self.finger_step * action[7]
-        lo, hi = self.model.actuator_ctrlrange.T
-        np.clip(d.ctrl, lo, hi, out=d.ctrl)
-        mujoco.mj_step(self.model, d, nstep=self.n_substeps)
+        self.step_physics(self.data, np.clip(action, -1.0, 1.0))
         if self.render_mode == "human":
             self.render()
-        info = self._diagnostics()
-        return self._observe(), float(info["extrinsic_reward"]), False, False, info
+        obs, reward, info = self._outputs()
+        return obs, float(reward), False, False, info
 
-    # -- observation, reward, diagnostics --------------------------------------------------
+    def _outputs(self):
+        """``batch_outputs`` for this env alone, as one env's values: numpy scalars (TorchRL's
+        info reader reads ``.dtype``), booleans as 0-d bool arrays (envs.common.one_env_info)."""
+        if self._reader is None:
+            self._reader = self.make_reader()
+        r = np.empty((1, PR2.width))
+        self._reader(self.data, r[0])
+        obs, reward, info = self.batch_outputs(r, {"rest_height": np.array([self.rest_height])})
+        return {k: v[0] for k, v in obs.items()}, reward[0], one_env_info(info)
+
     def _observe(self) -> dict[str, np.ndarray]:
-        d, dt = self.data, self.dt
-        obj = object_state(self.model, d, "object0", dt)
-        obs = np.concatenate(
-            [
-                d.qpos[self.arm_qpos],
-                d.qvel[self.arm_dofs] * dt,
-                d.qpos[self.finger_qpos],
-                d.qvel[self.finger_dofs] * dt,
-                obj,
-            ]
-        )
-        return {"observation": obs, "object_state": obj}
+        return self._outputs()[0]
 
     def lift_reward(self, height: float, grasp: bool) -> float:
         """The paper's PR2 reward for a lift ``height`` (m) and a two-finger contact flag."""
@@ -371,32 +451,16 @@ class PR2BoxEnv(gym.Env):
             return 0.0
         return self.reward_scale * (height - self.height_threshold)
 
-    def finger_contacts(self) -> tuple[bool, bool]:
-        """Whether the left and the right finger touch the box."""
-        con = self.data.contact
+    def finger_contacts(self, data: mujoco.MjData | None = None) -> tuple[bool, bool]:
+        """Whether the left and the right finger touch the box (in ``data``, or this env's)."""
+        con = (self.data if data is None else data).contact
         bodies = self.model.geom_bodyid
         b1, b2 = bodies[con.geom1], bodies[con.geom2]
         other = np.concatenate([b2[b1 == self.object_body], b1[b2 == self.object_body]])
         return bool(self._left_finger[other].any()), bool(self._right_finger[other].any())
 
     def _diagnostics(self) -> dict[str, Any]:
-        height = float(self.data.site("object0").xpos[2] - self.rest_height)
-        left, right = self.finger_contacts()
-        grasp = left and right
-        reward = self.lift_reward(height, grasp)
-        grip_distance = float(np.linalg.norm(self.data.site_xpos[self.grip_site] - self.data.site("object0").xpos))
-        # numpy scalars (TorchRL's info reader reads ``.dtype``), booleans as 0-d bool arrays
-        # (envs.fetch_logic.one_env_info says why); is_success is float32 as gymnasium-robotics has it.
-        return {
-            "object_height": np.float32(height),
-            "grip_distance": np.float32(grip_distance),
-            "contact_left": np.asarray(left, dtype=bool),
-            "contact_right": np.asarray(right, dtype=bool),
-            "contact": np.asarray(left or right, dtype=bool),
-            "grasp": np.asarray(grasp, dtype=bool),
-            "extrinsic_reward": np.float32(reward),
-            "is_success": np.float32(reward > 0.0),
-        }
+        return self._outputs()[2]
 
     # -- rendering ------------------------------------------------------------------------
     def render(self):

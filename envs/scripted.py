@@ -67,23 +67,25 @@ class PR2LiftController:
     """Grasp-and-lift for the PR2 box task: joint displacements from inverse kinematics.
 
     Each step solves one damped-least-squares IK step (:func:`envs.pr2_box.ik_step`) on the
-    task's own model and state for the grip site's next waypoint, top-down.
+    task's own model and state for the grip site's next waypoint, top-down. ``data``: the
+    ``MjData`` to read, if not the env's own (one env of the batched backend).
     """
 
-    def __init__(self, env: PR2BoxEnv, *, hover: float = 0.1, lift: float = 0.12):
+    def __init__(self, env: PR2BoxEnv, *, hover: float = 0.1, lift: float = 0.12, data=None):
         self.env, self.hover, self.lift = env, hover, lift
+        self.data = env.data if data is None else data
         self.phase = "above"
         self.timer = self.squeezed = 0
         self.lift_target: np.ndarray | None = None
 
     def _move(self, target: np.ndarray, fingers: float) -> np.ndarray:
         env = self.env
-        dq = ik_step(env.model, env.data, env.grip_site, env.arm_dofs, target, GRIP_DOWN)
+        dq = ik_step(env.model, self.data, env.grip_site, env.arm_dofs, target, GRIP_DOWN)
         return np.append(np.clip(dq / env.joint_step, -1.0, 1.0), fingers)
 
     def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         env = self.env
-        grip = env.data.site_xpos[env.grip_site]
+        grip = self.data.site_xpos[env.grip_site]
         obj = obs["object_state"][:3]
         if self.phase == "above":
             target = obj + [0.0, 0.0, self.hover]
@@ -97,7 +99,7 @@ class PR2LiftController:
         if self.phase == "close":
             # Squeeze until both fingers touch the box, and a little longer.
             self.timer += 1
-            if all(env.finger_contacts()):
+            if all(env.finger_contacts(self.data)):
                 self.squeezed += 1
             if self.squeezed >= 3 or self.timer >= 20:
                 self.phase = "lift"

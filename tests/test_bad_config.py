@@ -39,8 +39,8 @@ TABLE = [
     (["experiment=figure9"], "experiment=figure9: no such experiment; choose one of", False),
     (["reward.adaptive.average=env"], "reward.adaptive.average=env: must be one of step, batch", False),
     (["env.backend=foo"], "env.backend=foo: must be one of gymnasium, batched", True),
-    (["env=pr2_box", "env.backend=batched"],
-     "env.backend=batched: pr2_box (EmpowerRL/PR2Box-v0) is not supported by the batched backend; use env.backend=gymnasium", True),
+    (["env=fetch_pick_place", "env.task=FetchPickAndPlace-v4", "env.backend=batched"],
+     "env.backend=batched: fetch_pick_place (FetchPickAndPlace-v4) is not supported by the batched backend; use env.backend=gymnasium", True),
     (["env.threads=0"], "env.threads=0: must be a positive integer", False),
     # unknown settings
     (["algorithm.lrr=1e-3"], "algorithm.lrr: no such setting; algorithm accepts hidden, lr,", True),

@@ -20,15 +20,19 @@ from tensordict import TensorDict
 import envs
 from empower_rl.batched import BATCHED_TASKS
 from empower_rl.envs import make_env
-from envs.scripted import FetchLiftController
+from envs.scripted import FetchLiftController, PR2LiftController
 
 LIFT_KEYS = ["is_success", "object_height", "grasp", "contact"]
 INFO_KEYS = {t: (["is_success", "object_height", "grasp"] if "PickAndPlace" in t else LIFT_KEYS) for t in BATCHED_TASKS}
-N, STEPS, EPISODE = 3, 70, 30
+INFO_KEYS["EmpowerRL/PR2Box-v0"] = [*LIFT_KEYS, "contact_left", "contact_right"]
+N = 3
+#: steps run and episode length: long enough for a scripted lift and a reset on every task
+STEPS = {t: 70 for t in BATCHED_TASKS} | {"EmpowerRL/PR2Box-v0": 110}
+EPISODE = {t: 30 for t in BATCHED_TASKS} | {"EmpowerRL/PR2Box-v0": 50}
 
 
 def _cfg(task: str, backend: str, **extra) -> dict:
-    return dict(task=task, backend=backend, info_keys=INFO_KEYS[task], max_episode_steps=EPISODE, kwargs={}, **extra)
+    return dict(task=task, backend=backend, info_keys=INFO_KEYS[task], max_episode_steps=EPISODE[task], kwargs={}, **extra)
 
 
 def _compare(a, b, where: str) -> float:
@@ -46,10 +50,22 @@ def _compare(a, b, where: str) -> float:
     return worst
 
 
+def _controller(env, i: int):
+    """A fresh grasp-and-lift controller for env ``i`` of the batched ``env``."""
+    base = env.base_env
+    if "PR2" in base.task:  # IK on the batched env's own MjData of env i
+        return PR2LiftController(base.tmpl, data=base.datas[i])
+    return FetchLiftController()
+
+
 def _actions(td, controllers, rng) -> torch.Tensor:
     """Scripted moves for even envs, uniform on [-1.5, 1.5] (clipped by the env) for odd ones."""
-    obs = td["observation"].double().numpy()
-    acts = [c({"observation": o}) if i % 2 == 0 else rng.uniform(-1.5, 1.5, 4) for i, (o, c) in enumerate(zip(obs, controllers))]
+    obs, obj = td["observation"].double().numpy(), td["object_state"].double().numpy()
+    width = td["action"].shape[-1] if "action" in td.keys() else None
+    acts = []
+    for i, c in enumerate(controllers):
+        a = c({"observation": obs[i], "object_state": obj[i]})
+        acts.append(a if i % 2 == 0 else rng.uniform(-1.5, 1.5, width or len(a)))
     return torch.as_tensor(np.stack(acts), dtype=torch.float32)
 
 
@@ -62,9 +78,9 @@ def test_batched_backend_equals_gymnasium_step_for_step(task, threads):
     try:
         tds = [gym_env.reset(), bat_env.reset()]
         _compare(*tds, "reset")
-        controllers = [FetchLiftController() for _ in range(N)]
+        controllers = [_controller(bat_env, i) for i in range(N)]
         rewarded = grasped = 0
-        for t in range(STEPS):
+        for t in range(STEPS[task]):
             action = _actions(tds[0], controllers, rng)
             nexts = []
             for i, env in enumerate((gym_env, bat_env)):
@@ -77,16 +93,16 @@ def test_batched_backend_equals_gymnasium_step_for_step(task, threads):
             grasped += int(nexts[1]["next", "grasp"].sum())
             done = nexts[1]["next", "done"].reshape(-1)
             for i in np.flatnonzero(done.numpy()):
-                controllers[i] = FetchLiftController()
+                controllers[i] = _controller(bat_env, i)
             if t == 12:  # a partial reset: env 1 alone
                 mask = torch.tensor([[False], [True], [False]])
                 for i, env in enumerate((gym_env, bat_env)):
                     tds[i] = env.reset(tds[i].clone().set("_reset", mask))
                 _compare(tds[0], tds[1], "partial reset")
-                controllers[1] = FetchLiftController()
-        assert grasped > 0, f"{task}: no grasp in {STEPS} steps: the comparison missed the contact branch"
+                controllers[1] = _controller(bat_env, 1)
+        assert grasped > 0, f"{task}: no grasp in {STEPS[task]} steps: the comparison missed the contact branch"
         if "PickAndPlace" not in task:
-            assert rewarded > 0, f"{task}: no lift reward in {STEPS} steps"
+            assert rewarded > 0, f"{task}: no lift reward in {STEPS[task]} steps"
     finally:
         gym_env.close()
         bat_env.close()
@@ -99,11 +115,12 @@ def test_scripted_lift_earns_reward_on_the_batched_backend(task):
     env = make_env(_cfg(task, "batched") | {"max_episode_steps": envs.TASKS[task].max_episode_steps}, num_envs=3, seed=0)
     try:
         td = env.reset()
-        controllers = [FetchLiftController() for _ in range(3)]
+        controllers = [_controller(env, i) for i in range(3)]
         total = torch.zeros(3)
         for _ in range(envs.TASKS[task].max_episode_steps):
-            td["action"] = torch.as_tensor(np.stack([c({"observation": o}) for c, o in
-                                                     zip(controllers, td["observation"].double().numpy())]), dtype=torch.float32)
+            obs, obj = td["observation"].double().numpy(), td["object_state"].double().numpy()
+            td["action"] = torch.as_tensor(np.stack([c({"observation": o, "object_state": x}) for c, o, x in
+                                                     zip(controllers, obs, obj)]), dtype=torch.float32)
             td = env.step(td)
             total += td["next", "reward"].reshape(-1)
             td = td["next"]
@@ -115,8 +132,8 @@ def test_scripted_lift_earns_reward_on_the_batched_backend(task):
 def test_batched_backend_refuses_bad_input():
     with pytest.raises(ValueError, match=r"env.backend='foo': choose one of gymnasium, batched"):
         make_env(dict(task="EmpowerRL/FetchBox-v0", backend="foo"), num_envs=1)
-    with pytest.raises(ValueError, match=r"PR2Box-v0.*not supported by the batched backend.*env.backend=gymnasium"):
-        make_env(dict(task="EmpowerRL/PR2Box-v0", backend="batched"), num_envs=1)
+    with pytest.raises(ValueError, match=r"FetchReach-v4.*not supported by the batched backend.*env.backend=gymnasium"):
+        make_env(dict(task="FetchReach-v4", backend="batched"), num_envs=1)
     with pytest.raises(ValueError, match=r"env.info_keys: 'lift' is not an info entry"):
         make_env(dict(task="EmpowerRL/FetchBox-v0", backend="batched", info_keys=["lift"]), num_envs=1)
     env = make_env(_cfg("EmpowerRL/FetchBox-v0", "batched"), num_envs=2, seed=0)
