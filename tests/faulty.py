@@ -2,7 +2,7 @@
 after ``fail_after`` steps, by raising in ``step`` or by SIGKILL to its own process (a collector
 worker killed from outside looks the same to the trainer).
 
-Used as ``env.task=tests.faulty:FaultyFetchBox-v0 +env.kwargs.fail_after=N +env.kwargs.how=kill``:
+Used as ``env.task=tests.faulty:FaultyFetchBox-v0 env.backend=gymnasium +env.kwargs.fail_after=N +env.kwargs.how=kill``:
 gymnasium imports this module (in each worker process too) before making the task.
 """
 

@@ -1,6 +1,6 @@
 """A test-only task that turns one observation entry to NaN after a number of steps.
 
-``env.task=tests.nan_env:EmpowerRL-Test/FetchBoxNaN-v0`` runs it through the ordinary
+``env.task=tests.nan_env:EmpowerRL-Test/FetchBoxNaN-v0 env.backend=gymnasium`` runs it through the ordinary
 pipeline: gymnasium's ``module:id`` syntax imports this module (which registers the task) in
 whichever process builds the env, so nothing in ``envs/`` or ``empower_rl/`` knows about it.
 Its kwargs (``env.kwargs.nan_key``, ``env.kwargs.nan_at_step``) say where and when.

@@ -97,7 +97,7 @@ def test_a_nan_observation_stops_the_run_naming_key_and_frame_and_keeps_the_last
          "collector.num_envs=2", "collector.num_workers=1", "collector.frames_per_batch=100",
          "collector.total_frames=400", "algorithm.epochs=1", "algorithm.minibatch_size=50",
          "checkpoint_every_frames=100", "evaluation.every_frames=null",
-         f"env.task=tests.nan_env:{TASK_ID}", "+env.kwargs.nan_at_step=80", f"hydra.run.dir={run_dir}"],
+         f"env.task=tests.nan_env:{TASK_ID}", "env.backend=gymnasium", "+env.kwargs.nan_at_step=80", f"hydra.run.dir={run_dir}"],
         cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert result.returncode == EXIT_STATUS, result.stderr[-2000:]
     last = result.stderr.strip().splitlines()[-1]

@@ -23,7 +23,7 @@ from .conftest import ROOT, TINY
 BASE = ("logger=csv", "progress=false", "reward=icm", "collector.num_envs=2", "collector.num_workers=2",
         "collector.frames_per_batch=100", "algorithm.epochs=1", "algorithm.minibatch_size=50",
         "evaluation.every_frames=null")
-FAULTY = ("env.task=tests.faulty:FaultyFetchBox-v0",)
+FAULTY = ("env.task=tests.faulty:FaultyFetchBox-v0", "env.backend=gymnasium")  # a gymnasium wrapper: that backend
 
 
 def steps(run_dir: Path, name: str = "perf/frames_per_s") -> list[int]:

@@ -45,8 +45,9 @@ def ours(frames: int, overrides: list[str]) -> float:
     return len(rates) * per_batch / sum(per_batch / r for r in rates)
 
 
-def sb3(frames: int, *, n_envs: int, n_steps: int, batch_size: int, epochs: int) -> float:
-    """Steady-state frames/s of stable-baselines3 PPO with the same networks and sizes."""
+def sb3(frames: int, *, n_envs: int, n_steps: int, batch_size: int, epochs: int, make=None) -> float:
+    """Steady-state frames/s of stable-baselines3 PPO with the same networks and sizes
+    (``make``: builds one env; default pick-and-place with the policy's keys)."""
     import gymnasium as gym
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
@@ -65,10 +66,10 @@ def sb3(frames: int, *, n_envs: int, n_steps: int, batch_size: int, epochs: int)
         def _on_step(self) -> bool:
             return True
 
-    def make():
+    def make_default():
         return gym.wrappers.FilterObservation(gym.make(TASK), ["observation", "desired_goal"])
 
-    venv = make_vec_env(make, n_envs=n_envs)
+    venv = make_vec_env(make or make_default, n_envs=n_envs)
     model = PPO(
         "MultiInputPolicy", venv, n_steps=n_steps, batch_size=batch_size, n_epochs=epochs,
         learning_rate=2e-4, gamma=0.99, gae_lambda=0.95, device="cpu", verbose=0,

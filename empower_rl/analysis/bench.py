@@ -1,0 +1,242 @@
+"""One benchmark of the whole pipeline, each level side by side with the one below it.
+
+    python -m empower_rl.analysis.bench                   # fetch_box, all sections
+    python -m empower_rl.analysis.bench --sections envs collect --json bench.json
+
+Sections (each measured in alternating rounds, medians reported, so machine noise hits all
+alike; ratios are to the first row of the section):
+
+- ``envs``: stepping ``--envs`` copies of the task in one process under random actions:
+  the physics limit (``step_physics`` of each ``MjData`` from a pool of ``cores`` threads,
+  which MuJoCo lets run in parallel: no observation, no TorchRL), the gymnasium backend
+  (``make_env``: SyncVectorEnv + GymWrapper + transforms) and the batched backend with 1 and
+  ``cores`` physics threads (the same TorchRL transforms).
+- ``collect``: a TorchRL collector with the PPO policy in the loop, 3,000-frame batches, per
+  collector layout (worker processes x envs x physics threads) and backend.
+- ``train``: ``train.run`` end to end (PPO, the paper's settings) with ``reward=none`` and
+  ``reward=empowerment_icm``, on each backend.
+- ``sb3``: stable-baselines3 PPO with the same networks and sizes on the same task, from
+  the gymnasium class (needs the ``bench`` extra).
+
+A benchmark prints; it never asserts a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from empower_rl.config import CONF_DIR
+
+SECTIONS = ("envs", "collect", "train", "sb3")
+
+
+def env_cfg(env: str, **overrides) -> dict:
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        cfg = compose("config", overrides=[f"env={env}"])
+    return OmegaConf.to_container(cfg.env, resolve=True) | overrides
+
+
+# -- envs ------------------------------------------------------------------------------
+def physics_rate(cfg: dict, n: int, threads: int, steps: int) -> float:
+    """Control steps/s of ``n`` MjData of the task's model, ``step_physics`` under random
+    actions from ``threads`` threads (contiguous chunks of envs), nothing else."""
+    from empower_rl.batched import BatchedEnv
+
+    env = BatchedEnv(cfg["task"], n, kwargs=cfg.get("kwargs") or {})
+    env.set_seed(0)
+    rng = np.random.default_rng(0)
+    step, datas = env.tmpl.step_physics, env.datas
+    chunks = np.array_split(np.arange(n), threads)
+
+    def run(chunk, actions):
+        for i in chunk:
+            step(datas[i], actions[i])
+
+    pool = ThreadPoolExecutor(threads)
+    actions = rng.uniform(-1, 1, (steps, n, env._low.shape[0]))
+    start = time.perf_counter()
+    for t in range(steps):
+        list(pool.map(run, chunks, [actions[t]] * threads))
+    rate = n * steps / (time.perf_counter() - start)
+    pool.shutdown()
+    env.close()
+    return rate
+
+
+def backend_rate(cfg: dict, n: int, steps: int) -> float:
+    """Frames/s of ``make_env(cfg)`` stepped with random actions (resets included)."""
+    from empower_rl.envs import make_env
+
+    env = make_env(cfg, num_envs=n, seed=0)
+    td = env.reset()
+    shape = env.action_spec.shape
+    start = time.perf_counter()
+    for _ in range(steps):
+        td["action"] = torch.rand(shape) * 2 - 1
+        _, td = env.step_and_maybe_reset(td)
+    rate = n * steps / (time.perf_counter() - start)
+    env.close()
+    return rate
+
+
+def envs_section(env: str, n: int, steps: int, cores: int) -> dict[str, Callable[[], float]]:
+    gym_cfg, bat_cfg = env_cfg(env, backend="gymnasium"), env_cfg(env, backend="batched")
+    return {
+        f"physics limit ({cores} threads)": lambda: physics_rate(bat_cfg, n, cores, steps),
+        "gymnasium backend": lambda: backend_rate(gym_cfg, n, steps),
+        "batched backend, 1 thread": lambda: backend_rate(bat_cfg | {"threads": 1}, n, steps),
+        f"batched backend, {cores} threads": lambda: backend_rate(bat_cfg | {"threads": cores}, n, steps),
+    }
+
+
+# -- collect ---------------------------------------------------------------------------
+def collect_rate(env: str, overrides: list[str], batches: int) -> float:
+    """Steady-state frames/s of the training collector with the PPO policy (first batch,
+    the workers' start-up, excluded)."""
+    from empower_rl.envs import make_collector
+    from empower_rl.train import build_pieces
+
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        cfg = compose("config", overrides=[f"env={env}", "reward=none", *overrides])
+    env_c, _, algorithm = build_pieces(cfg)
+    col = cfg.collector
+    collector = make_collector(env_c, algorithm.policy, num_envs=col.num_envs, num_workers=col.num_workers,
+                               frames_per_batch=col.frames_per_batch,
+                               total_frames=col.frames_per_batch * (batches + 1), seed=0)
+    stamps = []
+    for _ in collector:
+        stamps.append(time.perf_counter())
+    collector.shutdown()
+    return col.frames_per_batch * (len(stamps) - 1) / (stamps[-1] - stamps[0])
+
+
+def collect_section(env: str, batches: int, cores: int) -> dict[str, Callable[[], float]]:
+    layouts = {
+        f"gymnasium, {cores} workers x envs/{cores}": ["env.backend=gymnasium"],
+        "gymnasium, 1 process": ["env.backend=gymnasium", "collector.num_workers=1"],
+        f"batched, {cores} workers x envs/{cores} x 1 thread": ["env.backend=batched"],
+        f"batched, 1 process x {cores} threads": ["env.backend=batched", "collector.num_workers=1",
+                                                  f"env.threads={cores}"],
+        "batched, 1 process x 1 thread": ["env.backend=batched", "collector.num_workers=1"],
+    }
+    return {name: (lambda o=o: collect_rate(env, o, batches)) for name, o in layouts.items()}
+
+
+# -- train -----------------------------------------------------------------------------
+def train_rate(env: str, overrides: list[str], frames: int) -> float:
+    """Steady-state frames/s of ``train.run`` (first batch dropped), from its CSV."""
+    import tempfile
+    from pathlib import Path
+
+    from empower_rl.train import run
+
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        cfg = compose("config", overrides=[f"env={env}", "logger=csv", "progress=false", "evaluation.every_frames=null",
+                                           "checkpoint_every_frames=null", f"collector.total_frames={frames}", *overrides])
+    with tempfile.TemporaryDirectory() as run_dir:
+        run(cfg, run_dir=run_dir)
+        rows = (Path(run_dir) / "csv/scalars/perf/frames_per_s.csv").read_text().split()
+    rates = [float(r.split(",")[1]) for r in rows][1:]
+    per_batch = cfg.collector.frames_per_batch
+    return len(rates) * per_batch / sum(per_batch / r for r in rates)
+
+
+def train_section(env: str, frames: int, cores: int) -> dict[str, Callable[[], float]]:
+    layouts = {
+        f"gymnasium, {cores} workers": ["env.backend=gymnasium"],
+        f"batched, {cores} workers x 1 thread": ["env.backend=batched", "env.threads=1"],
+        f"batched, 1 process x {cores} threads": ["env.backend=batched", "collector.num_workers=1", f"env.threads={cores}"],
+    }
+    runs = {f"PPO, reward={r}, {name}": [f"reward={r}", *o] for r in ("none", "empowerment_icm") for name, o in layouts.items()}
+    return {name: (lambda o=o: train_rate(env, o, frames)) for name, o in runs.items()}
+
+
+def sb3_section(env: str, frames: int) -> dict[str, Callable[[], float]]:
+    import gymnasium as gym
+
+    from empower_rl.analysis import throughput
+
+    cfg = env_cfg(env)
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        algo = compose("config").algorithm
+    n_envs = 8
+
+    def make():
+        import envs  # noqa: F401
+
+        return gym.wrappers.FilterObservation(gym.make(cfg["task"]), list(cfg["policy_keys"]))
+
+    return {f"stable-baselines3 PPO ({n_envs} envs, DummyVecEnv), reward=none": lambda: throughput.sb3(
+        frames, n_envs=n_envs, n_steps=3000 // n_envs, batch_size=algo.minibatch_size, epochs=algo.epochs, make=make)}
+
+
+# -- driver ----------------------------------------------------------------------------
+def measure(sections: dict[str, dict[str, Callable[[], float]]], rounds: int) -> dict[str, dict[str, list[float]]]:
+    results = {s: {name: [] for name in fns} for s, fns in sections.items()}
+    for r in range(rounds):
+        for s, fns in sections.items():
+            for name, fn in fns.items():
+                results[s][name].append(fn())
+                print(f"round {r} {s:8s} {name}: {results[s][name][-1]:.0f} frames/s", flush=True)
+    return results
+
+
+def table(results: dict[str, dict[str, list[float]]], references: dict[str, str]) -> str:
+    lines = ["| section | what | frames/s (median) | ratio to the reference |", "|---|---|---|---|"]
+    for s, rows in results.items():
+        ref = statistics.median(rows[references[s]]) if references.get(s) in rows else None
+        for name, rates in rows.items():
+            med = statistics.median(rates)
+            ratio = f"{med / ref:.2f}" if ref else "-"
+            lines.append(f"| {s} | {name} | {med:.0f} | {ratio} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m empower_rl.analysis.bench", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--env", default="fetch_box", help="env config (conf/env)")
+    parser.add_argument("--sections", nargs="+", default=list(SECTIONS), choices=SECTIONS)
+    parser.add_argument("--envs", type=int, default=30, help="envs of the 'envs' section")
+    parser.add_argument("--steps", type=int, default=100, help="steps per measurement of the 'envs' section")
+    parser.add_argument("--batches", type=int, default=4, help="3,000-frame batches per 'collect' measurement")
+    parser.add_argument("--frames", type=int, default=15000, help="frames per 'train' / 'sb3' measurement")
+    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--cores", type=int, default=os.cpu_count() or 1, help="physics threads / workers")
+    parser.add_argument("--json", help="also write the raw rates here")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)  # the trainer's setting: one torch thread, no oversubscription
+
+    builders = {
+        "envs": lambda: envs_section(args.env, args.envs, args.steps, args.cores),
+        "collect": lambda: collect_section(args.env, args.batches, args.cores),
+        "train": lambda: train_section(args.env, args.frames, args.cores),
+        "sb3": lambda: sb3_section(args.env, args.frames),
+    }
+    sections = {s: builders[s]() for s in args.sections}
+    load = os.getloadavg()
+    results = measure(sections, args.rounds)
+    references = {s: next(iter(fns)) for s, fns in sections.items()}
+    if "sb3" in results and "train" in results:  # SB3 next to our PPO with the same reward
+        results["train"] |= results.pop("sb3")
+    print(f"\n{args.env}, {args.rounds} rounds, load average at start {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, "
+          f"at end {' '.join(f'{x:.2f}' for x in os.getloadavg())}, {os.cpu_count()} cores\n")
+    print(table(results, references))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"env": args.env, "load_start": load, "load_end": os.getloadavg(), "rates": results,
+                       "references": references}, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
