@@ -204,11 +204,14 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                     batch = next(batches)  # collect
                 except StopIteration:
                     break
-                except RuntimeError as err:  # TorchRL: "At least one process failed: worker 0 (exit code -9)"
-                    if "process failed" not in str(err):
+                except (RuntimeError, ValueError) as err:
+                    # TorchRL: "At least one process failed: worker 0 (exit code -9)"; or, when the
+                    # failed worker has not exited yet as TorchRL checks it, multiprocessing's
+                    # "Cannot close a process while it is still running" (a race under load)
+                    which = dead_worker(err, collector)
+                    if which is None:
                         raise
                     save()  # the networks are between updates: nothing trained is lost
-                    which = str(err).split(": ", 1)[-1].split(". ")[0]  # "worker 0 (exit code -9)"
                     raise WorkerDied(f"collector {which.replace(' (', ' died (', 1)} at frame {frames}; "
                                      f"{_kept(run_dir, saved_at)}; continue with resume=auto") from None
                 collected = time.perf_counter()
@@ -258,6 +261,25 @@ def _force_exit(signum: int, collector, run_dir: Path, saved_at: int | None) -> 
             proc.kill()
     print(f"{signal.Signals(signum).name} again: exiting now; {_kept(run_dir, saved_at)}",
           file=sys.stderr, flush=True)
+
+
+def dead_worker(err: Exception, collector, wait_s: float = 30.0) -> str | None:
+    """``"worker i (exit code c)"`` when ``err`` is a collector's report of a failed worker
+    process, else None. TorchRL names the worker itself; when its check raced the worker's
+    exit, wait for the workers to end and read their exit codes here."""
+    text = str(err)
+    if isinstance(err, RuntimeError) and "process failed" in text:
+        return text.split(": ", 1)[-1].split(". ")[0]
+    if not (isinstance(err, ValueError) and "still running" in text):
+        return None
+    procs = list(getattr(collector, "procs", []))
+    deadline = time.monotonic() + wait_s
+    while time.monotonic() < deadline:
+        failed = [(i, p.exitcode) for i, p in enumerate(procs) if p.exitcode not in (None, 0)]
+        if failed:
+            return f"worker {failed[0][0]} (exit code {failed[0][1]})"
+        time.sleep(0.1)
+    return None
 
 
 class WorkerDied(RuntimeError):

@@ -144,3 +144,23 @@ def test_batched_backend_refuses_bad_input():
             env.step(td)
     finally:
         env.close()
+
+
+@pytest.mark.slow
+def test_a_training_run_is_the_same_on_both_backends(make_cfg, tmp_path):
+    """Same seed, same tiny PPO + empowerment_icm run: the weights, the logged extrinsic reward
+    and intrinsic rewards are identical whichever backend stepped the envs."""
+    from empower_rl import checkpoint
+    from empower_rl.train import run
+
+    from .conftest import TINY
+
+    dirs = {b: tmp_path / b for b in ("gymnasium", "batched")}
+    for backend, run_dir in dirs.items():
+        run(make_cfg(*TINY, "seed=5", f"env.backend={backend}"), run_dir=run_dir)
+    wa, wb = (checkpoint.load(d)["algorithm"] for d in dirs.values())
+    assert wa.keys() == wb.keys()
+    assert all(torch.equal(wa[k], wb[k]) for k in wa if isinstance(wa[k], torch.Tensor))
+    for name in ("reward/extrinsic.csv", "reward/intrinsic/icm.csv", "train/contact_fraction.csv"):
+        a, b = ((d / "csv" / "scalars" / name).read_text() for d in dirs.values())
+        assert a == b, name
