@@ -148,6 +148,15 @@ def test_table_has_the_hand_computed_numbers(sweep, tmp_path):
                            "| 0.65 [0.5, 0.8] |")
 
 
+def test_max_frames_cuts_every_run_at_one_budget(sweep, tmp_path):
+    md = tmp_path / "fig.md"
+    plot.main([str(sweep), "--metric", "reward/extrinsic", "--table", str(md), "--max-frames", "200"])
+    rows = {line.split(" | ")[0].strip("| "): line for line in md.read_text().splitlines() if line.startswith("| ")}
+    # icm up to frame 200: seed 0 [0, 0] (no lift yet), seed 1 [0, 4] (lift at 200);
+    # contact over frames >= 180 (frame 200 only): 0.3 and 0.3
+    assert rows["icm"] == "| icm | 2 | 200 | 2 [0, 4] | 2 [0, 4] | 200 (1/2 seeds) | 0.3 [0.3, 0.3] |"
+
+
 def test_curves_of_a_method_use_only_its_runs_that_logged_the_metric(sweep):
     make_run(sweep / "11", {"reward/extrinsic": [0.0, 0, 0, 9], "eval/success_rate": [0.0, 0.5, 0.5, 1.0]},
              reward="icm", seed=2)

@@ -100,10 +100,11 @@ def curve(series: Sequence[tuple[np.ndarray, np.ndarray]], *, window: int = 1, r
     return Curve(frames, seeds, seeds.mean(axis=0), lo, hi)
 
 
-def series(run: Run, metric: str) -> tuple[np.ndarray, np.ndarray] | None:
-    """A run's ``(frames, values)``, sorted; a frame logged twice (a run resumed in place
-    past its checkpoint) keeps its later value. None when the run never logged ``metric``."""
-    rows = sorted(dict(scalars(run.path, metric)).items())
+def series(run: Run, metric: str, max_frames: float | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+    """A run's ``(frames, values)``, sorted, up to ``max_frames``; a frame logged twice (a run
+    resumed in place past its checkpoint) keeps its later value. None when the run never
+    logged ``metric`` (by ``max_frames``)."""
+    rows = sorted((f, v) for f, v in dict(scalars(run.path, metric)).items() if max_frames is None or f <= max_frames)
     if not rows:
         return None
     frames, values = np.array(rows, dtype=float).T
@@ -188,12 +189,12 @@ def cell(values: np.ndarray) -> str:
     return mean if np.isnan(lo) else f"{mean} [{lo:.3g}, {hi:.3g}]"
 
 
-def first_lift(runs: Sequence[Run]) -> str:
+def first_lift(runs: Sequence[Run], max_frames: float | None = None) -> str:
     """Mean frame of each seed's first batch with ``reward/extrinsic`` > 0, over the seeds
     that ever lifted, and how many did."""
     firsts = []
     for run in runs:
-        s = series(run, LIFT)
+        s = series(run, LIFT, max_frames)
         if s is not None and (s[1] > 0).any():
             firsts.append(s[0][np.argmax(s[1] > 0)])
     seeds = f"{len(firsts)}/{len(runs)} seeds"
@@ -205,20 +206,21 @@ def last_tenth(c: Curve) -> np.ndarray:
     return c.seeds[:, c.frames >= 0.9 * c.frames[-1]].mean(axis=1)
 
 
-def frames_reached(runs: Sequence[Run], metric: str) -> str:
-    ends = [s[0][-1] for s in (series(r, metric) for r in runs) if s is not None]
+def frames_reached(runs: Sequence[Run], metric: str, max_frames: float | None = None) -> str:
+    ends = [s[0][-1] for s in (series(r, metric, max_frames) for r in runs) if s is not None]
     lo, hi = min(ends), max(ends)
     return f"{lo:,.0f}" if lo == hi else f"{lo:,.0f} (longest {hi:,.0f})"
 
 
-def curves_of(methods: dict[str, list[Run]], metrics: Sequence[str], *, window: int = 1) -> dict[tuple[str, str], Curve]:
+def curves_of(methods: dict[str, list[Run]], metrics: Sequence[str], *, window: int = 1,
+              max_frames: float | None = None) -> dict[tuple[str, str], Curve]:
     """(method, metric) -> Curve over the method's runs that logged the metric, for the
     ``metrics`` and the diagnostics any run logged."""
     logged = set().union(*(metric_names(r.path) for rs in methods.values() for r in rs))
     out = {}
     for label, runs in methods.items():
         for metric in dict.fromkeys([*metrics, *(d for d in DIAGNOSTICS if d in logged)]):
-            found = [s for s in (series(r, metric) for r in runs) if s is not None]
+            found = [s for s in (series(r, metric, max_frames) for r in runs) if s is not None]
             if found:
                 try:
                     out[label, metric] = curve(found, window=window)
@@ -227,23 +229,24 @@ def curves_of(methods: dict[str, list[Run]], metrics: Sequence[str], *, window: 
     return out
 
 
-def table(methods: dict[str, list[Run]], curves: dict[tuple[str, str], Curve], metrics: Sequence[str]) -> str:
+def table(methods: dict[str, list[Run]], curves: dict[tuple[str, str], Curve], metrics: Sequence[str],
+          max_frames: float | None = None) -> str:
     """Markdown: per method, seeds, frames, final and best of each metric, the first lift and
     the diagnostics' means over the last 10 % of frames (mean [95 % CI] over seeds), all of
     the curves as drawn."""
     runs = [r for rs in methods.values() for r in rs]
     diagnostics = [d for d in DIAGNOSTICS if any((label, d) in curves for label in methods)]
-    lift = any(series(r, LIFT) is not None for r in runs)
+    lift = any(series(r, LIFT, max_frames) is not None for r in runs)
     header = ["method", "seeds", "frames"] + [f"{m} {w}" for m in metrics for w in ("final", "best")]
     header += ["first lift (frames)"] * lift + [f"{d} (last 10 %)" for d in diagnostics]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for label, rs in methods.items():
-        row = [label, str(len(rs)), frames_reached(rs, metrics[0]) if (label, metrics[0]) in curves else "–"]
+        row = [label, str(len(rs)), frames_reached(rs, metrics[0], max_frames) if (label, metrics[0]) in curves else "–"]
         for m in metrics:
             c = curves.get((label, m))
             n = "" if c is None or len(c.seeds) == len(rs) else f" (n={len(c.seeds)})"
             row += [cell(c.seeds[:, -1]) + n, cell(c.seeds.max(axis=1)) + n] if c is not None else ["–", "–"]
-        row += [first_lift(rs)] * lift
+        row += [first_lift(rs, max_frames)] * lift
         row += [cell(last_tenth(curves[label, d])) if (label, d) in curves else "–" for d in diagnostics]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
@@ -288,6 +291,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--smooth", type=int, default=1, help="trailing mean over this many logged points")
     parser.add_argument("--allow-mixed", action="store_true", help="plot runs of different figures together")
     parser.add_argument("--title", help="default: the runs' W&B group")
+    parser.add_argument("--max-frames", type=float, help="cut every run at this many frames (seeds that went "
+                        "further are compared at the same budget)")
     args = parser.parse_args(argv)
     try:
         runs = load_runs(args.paths)
@@ -296,13 +301,13 @@ def main(argv: Sequence[str] | None = None) -> None:
         check_metrics(runs, args.metric)
         keys = method_keys(runs, args.group_by)
         methods = group(runs, keys)
-        curves = curves_of(methods, args.metric, window=args.smooth)
+        curves = curves_of(methods, args.metric, window=args.smooth, max_frames=args.max_frames)
     except PlotError as err:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
     figures = dict.fromkeys(r.figure for r in runs if r.figure)
     title = args.title or ", ".join(figures) or ", ".join(p.name for p in args.paths)
-    text = table(methods, curves, args.metric)
+    text = table(methods, curves, args.metric, args.max_frames)
     wrote = []
     if args.out is not None:
         draw(curves, list(methods), args.metric, args.out, minmax=args.minmax, title=title)
