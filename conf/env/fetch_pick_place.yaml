@@ -12,7 +12,7 @@ policy_keys: [observation, desired_goal]   # what the policy and critic read
 info_keys: [is_success, object_height, grasp]
 success_key: is_success
 backend: batched          # what steps the task: batched (N MjData of one MjModel, empower_rl/batched.py;
-                          # 1.2-1.6x the frames/s of training, docs/benchmarks.md) or gymnasium (the
+                          # 1.3-1.6x the training frames/s, docs/benchmarks.md) or gymnasium (the
                           # registered classes in a SyncVectorEnv); the same numbers to the last bit
 threads: 1                # physics threads per batched env (each collector worker has its own; 1 with
                           # 2 workers measured fastest on 2 cores)

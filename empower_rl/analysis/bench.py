@@ -31,6 +31,7 @@ import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
+import mujoco
 import numpy as np
 import torch
 from hydra import compose, initialize_config_dir
@@ -74,6 +75,43 @@ def physics_rate(cfg: dict, n: int, threads: int, steps: int) -> float:
     return rate
 
 
+def rollout_rate(cfg: dict, n: int, threads: int, steps: int) -> float:
+    """Control steps/s of the same ``n`` MjData advanced by ``mujoco.rollout`` (``threads``
+    threads, a persistent pool): per control step, each env's full physics state read out,
+    one rollout of ``n_substeps`` steps with ctrl and mocap as inputs, the final states
+    written back. The states after ``mj_setState`` have no kinematics: a backend built on
+    this would pay an ``mj_forward`` per env on top before it could read a site."""
+    from mujoco import rollout
+
+    from empower_rl.batched import BatchedEnv
+
+    env = BatchedEnv(cfg["task"], n, kwargs=cfg.get("kwargs") or {})
+    env.set_seed(0)
+    model, datas = env.model, env.datas
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    inputs = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT
+    nstate, ninput = mujoco.mj_stateSize(model, spec), mujoco.mj_stateSize(model, inputs)
+    substeps = getattr(env.tmpl, "n_substeps", 20)
+    state, control = np.empty((n, nstate)), np.empty((n, substeps, ninput))
+    thread_data = [mujoco.MjData(model) for _ in range(threads)]
+    rng = np.random.default_rng(0)
+    with rollout.Rollout(nthread=threads) as pool:
+        start = time.perf_counter()
+        for _ in range(steps):
+            for i, d in enumerate(datas):
+                env.tmpl.apply_action(d, rng.uniform(-1, 1, env._low.shape[0])) if hasattr(env.tmpl, "apply_action") \
+                    else None
+                mujoco.mj_getState(model, d, state[i], spec)
+                mujoco.mj_getState(model, d, control[i, 0], inputs)
+            control[:, 1:] = control[:, :1]
+            out, _ = pool.rollout(model, thread_data, state, control, control_spec=inputs, nstep=substeps)
+            for i, d in enumerate(datas):
+                mujoco.mj_setState(model, d, out[i, -1], spec)
+        rate = n * steps / (time.perf_counter() - start)
+    env.close()
+    return rate
+
+
 def backend_rate(cfg: dict, n: int, steps: int) -> float:
     """Frames/s of ``make_env(cfg)`` stepped with random actions (resets included)."""
     from empower_rl.envs import make_env
@@ -94,6 +132,7 @@ def envs_section(env: str, n: int, steps: int, cores: int) -> dict[str, Callable
     gym_cfg, bat_cfg = env_cfg(env, backend="gymnasium"), env_cfg(env, backend="batched")
     return {
         f"physics limit ({cores} threads)": lambda: physics_rate(bat_cfg, n, cores, steps),
+        f"mujoco.rollout ({cores} threads)": lambda: rollout_rate(bat_cfg, n, cores, steps),
         "gymnasium backend": lambda: backend_rate(gym_cfg, n, steps),
         "batched backend, 1 thread": lambda: backend_rate(bat_cfg | {"threads": 1}, n, steps),
         f"batched backend, {cores} threads": lambda: backend_rate(bat_cfg | {"threads": cores}, n, steps),
