@@ -1,0 +1,99 @@
+"""DIAYN skill discovery (Eysenbach et al. 2018), the paper's section on skills (Figures 5-6).
+
+A discriminator q(z | s') guesses the episode's skill z from the state it led to; the reward
+``log q(z | s') - log p(z)`` (p uniform over K skills) pays a skill for reaching states that
+tell it apart from the others, and the discriminator trains on cross-entropy. The skill is a
+one-hot ``skill`` entry that the env carries for the whole episode (:func:`skill_primer`, a
+TorchRL ``TensorDictPrimer`` drawing one at each reset) and that the policy reads.
+
+Which states the discriminator sees is a config choice (``input_keys``). The default is the
+full ``observation`` (robot and object), as DIAYN has it: Figure 6's DIAYN alone moves the arm
+in different directions and never touches the object, which is what a discriminator that can
+tell skills apart from the arm's pose alone allows; ``input_keys: [object_state]`` would pay
+only for moving the object differently.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torch import nn
+from torchrl.data import Composite, OneHot, TensorSpec
+from torchrl.envs import TensorDictPrimer
+from torchrl.modules import MLP
+
+from empower_rl.rewards.base import IntrinsicReward, MissingKeyError, require_key
+
+SKILL = "skill"
+
+
+def skill_primer(skills: int = 5) -> TensorDictPrimer:
+    """The env transform that draws a skill z ~ Uniform{0..K-1} at each reset of an env and
+    keeps it (one-hot ``skill``, bool) through the episode."""
+    if not isinstance(skills, int) or isinstance(skills, bool) or skills < 2:
+        raise ValueError(f"skills={skills!r}: DIAYN needs an integer number of skills >= 2")
+    return TensorDictPrimer({SKILL: OneHot(skills, dtype=torch.bool)}, random=True, expand_specs=True)
+
+
+class DIAYNReward(IntrinsicReward):
+    """DIAYN: reward ``log q(z | s') + log K`` from a discriminator over ``input_keys``.
+
+    Reads ``skill`` [*B, K] (one-hot, the episode's skill) and ``("next", k)`` for each of
+    ``input_keys``; writes ``("next", "intrinsic", "diayn")`` [*B].
+
+    Example:
+        >>> from torchrl.data import Composite, OneHot, Unbounded
+        >>> spec = Composite(observation=Unbounded((6,)), skill=OneHot(3, dtype=torch.bool))
+        >>> diayn = DIAYNReward(observation_spec=spec, action_spec=None)
+        >>> td = TensorDict({"skill": torch.eye(3, dtype=torch.bool)[[0, 1]],
+        ...                  "next": {"observation": torch.zeros(2, 6)}}, [2])
+        >>> diayn(td)["next", "intrinsic", "diayn"]  # untrained: q uniform, reward 0
+        tensor([0., 0.])
+    """
+
+    name = "diayn"
+
+    def __init__(
+        self,
+        *,
+        observation_spec: Composite,
+        action_spec: TensorSpec | None = None,
+        input_keys: Sequence[str] = ("observation",),
+        hidden: Sequence[int] = (256, 256),
+        lr: float = 3e-4,
+        epochs: int = 1,
+        minibatch_size: int | None = None,
+        name: str | None = None,
+    ) -> None:
+        super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size)
+        if observation_spec is None or SKILL not in observation_spec.keys():
+            raise MissingKeyError(f"reward {self.name} reads {SKILL!r}, which the env does not emit; add the skill "
+                                  "primer: env.transforms=[{_target_:empower_rl.rewards.diayn.skill_primer,skills:5}]")
+        skill = observation_spec[SKILL]
+        self.skills = int(skill.shape[-1])
+        if self.skills < 2:
+            raise ValueError(f"reward {self.name}: the skill has {self.skills} values; DIAYN needs >= 2")
+        self.input_keys = list(input_keys)
+        width = sum(int(require_key(observation_spec, k, self.name).shape[-1]) for k in self.input_keys)
+        self.discriminator = MLP(in_features=width, out_features=self.skills, num_cells=list(hidden),
+                                 activation_class=nn.ReLU)
+        nn.init.zeros_(self.discriminator[-1].weight)  # untrained: q uniform, reward 0 everywhere
+        nn.init.zeros_(self.discriminator[-1].bias)
+
+    def logits(self, td: TensorDictBase) -> torch.Tensor:
+        return self.discriminator(torch.cat([td.get(("next", k)).float() for k in self.input_keys], -1))
+
+    def _skill(self, td: TensorDictBase) -> torch.Tensor:
+        return td.get(SKILL).float().argmax(-1)
+
+    def compute(self, td: TensorDictBase) -> torch.Tensor:
+        log_q = torch.log_softmax(self.logits(td), -1)
+        return log_q.gather(-1, self._skill(td).unsqueeze(-1)).squeeze(-1) + math.log(self.skills)
+
+    def loss(self, td: TensorDictBase) -> TensorDict:
+        logits = self.logits(td)
+        loss = nn.functional.cross_entropy(logits.reshape(-1, self.skills), self._skill(td).reshape(-1))
+        return TensorDict({f"loss_{self.name}": loss}, [])
