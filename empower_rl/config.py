@@ -125,6 +125,7 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("*.epochs", POSITIVE_INT),
     ("*_every", POSITIVE_INT),
     ("*.members", POSITIVE_INT),
+    ("*.skills", Rule("an integer >= 2 (DIAYN's skills)", lambda v: _is_int(v) and v >= 2)),
     ("*.features", POSITIVE_INT),
     ("*.negatives", POSITIVE_INT),
     ("*.glu_gates", POSITIVE_INT),

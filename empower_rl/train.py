@@ -92,9 +92,19 @@ def run_identity(cfg: DictConfig) -> tuple[str, str, list[str]]:
     return "-".join([algo, reward, *bound, cfg.env.name, f"s{cfg.seed}"]), group, tags + [f"figure:{figure}"] + list(cfg.logger.tags)
 
 
+def env_config(cfg: DictConfig) -> dict:
+    """``cfg.env`` as the run's envs are built from it: with the skill primer and ``skill`` in
+    ``policy_keys`` when the reward reads the skill (:func:`empower_rl.rewards.diayn.with_skills`)."""
+    from empower_rl.rewards.diayn import with_skills
+
+    env_cfg, _ = with_skills(OmegaConf.to_container(cfg.env, resolve=True),
+                             OmegaConf.to_container(cfg.reward, resolve=False) if "reward" in cfg else None)
+    return env_cfg
+
+
 def build_pieces(cfg: DictConfig):
     """The env config, reward pipeline and algorithm of ``cfg``, shapes read from the specs."""
-    env_cfg = OmegaConf.to_container(cfg.env, resolve=True)
+    env_cfg = env_config(cfg)
     specs = probe_specs(env_cfg)
     try:
         reward = build(cfg.reward, observation_spec=specs.observation_spec, action_spec=specs.action_spec)
@@ -156,6 +166,11 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
         return {}
     seed_everything(cfg.seed)
     env_cfg, reward, algorithm = build_pieces(cfg)
+    from empower_rl.rewards.diayn import with_skills
+
+    added = with_skills(OmegaConf.to_container(cfg.env, resolve=True), OmegaConf.to_container(cfg.reward))[1]
+    if added:
+        print(f"{run_dir}: {added}", file=sys.stderr, flush=True)
     if state is not None:
         algorithm.load_state_dict(state["algorithm"])
         reward.load_state_dict(state["reward"])

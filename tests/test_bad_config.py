@@ -42,6 +42,8 @@ TABLE = [
     (["env=fetch_pick_place", "env.task=FetchPickAndPlace-v4", "env.backend=batched"],
      "env.backend=batched: fetch_pick_place (FetchPickAndPlace-v4) is not supported by the batched backend; use env.backend=gymnasium", True),
     (["env.threads=0"], "env.threads=0: must be a positive integer", False),
+    (["reward=diayn", "reward.components.diayn.skills=1"],
+     "reward.components.diayn.skills=1: must be an integer >= 2 (DIAYN's skills)", True),
     # unknown settings
     (["algorithm.lrr=1e-3"], "algorithm.lrr: no such setting; algorithm accepts hidden, lr,", True),
     (["+algorithm.lrr=1e-3"], "algorithm.lrr: not a setting of algorithm=ppo, which accepts", False),

@@ -47,9 +47,16 @@ def test_algorithms_instantiate(make_cfg, specs, option):
 
 
 @pytest.mark.parametrize("option", group_options("reward"))
-def test_rewards_instantiate(make_cfg, specs, option):
+def test_rewards_instantiate(make_cfg, option):
+    from empower_rl.envs import probe_specs
+    from empower_rl.train import env_config
+
     cfg = make_cfg(f"reward={option}")
-    reward = build(cfg.reward, observation_spec=specs.observation_spec, action_spec=specs.action_spec)
+    specs = probe_specs(env_config(cfg))  # the env as the run builds it (a skill reward adds the skill)
+    try:
+        reward = build(cfg.reward, observation_spec=specs.observation_spec, action_spec=specs.action_spec)
+    finally:
+        specs.close(raise_if_closed=False)
     assert hasattr(reward, "update") and hasattr(reward, "forward")
 
 

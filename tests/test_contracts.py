@@ -75,6 +75,11 @@ def test_reward_pipeline_on_the_env_path_and_the_batch_path(make_cfg, default_en
     optimizer step). Under a second each: not marked slow."""
     cfg = make_cfg(f"reward={reward}")
     env_cfg, specs = default_env
+    from empower_rl.train import env_config
+
+    if env_config(cfg) != env_cfg:  # a skill reward: the env as the run builds it, with the skill
+        env_cfg = env_config(cfg)
+        specs = probe_specs(env_cfg)
     names = list(cfg.reward.components or {})
 
     # the env path (_step): the pipeline appended to a small env stepped in this process

@@ -99,3 +99,21 @@ def test_the_discriminator_tells_skills_apart_only_where_their_states_differ(see
 def test_diayn_without_a_skill_names_the_key():
     with pytest.raises(MissingKeyError, match=r"reward diayn reads 'skill', which the env does not emit; add the skill primer: env.transforms="):
         DIAYNReward(observation_spec=Composite(observation=Unbounded((6,))))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algorithm", ["ppo", "sac"])
+@pytest.mark.parametrize("reward", ["diayn", "empowerment_diayn"])
+def test_a_tiny_run_of_each_skill_reward_trains_and_the_policy_reads_the_skill(make_cfg, tmp_path, reward, algorithm):
+    from empower_rl import checkpoint
+    from empower_rl.train import env_config, run
+
+    from .conftest import TINY
+
+    cfg = make_cfg(*TINY, f"reward={reward}", f"algorithm={algorithm}")
+    env_cfg = env_config(cfg)
+    assert env_cfg["policy_keys"][-1] == SKILL and env_cfg["transforms"][-1]["skills"] == K
+    run(cfg, run_dir=tmp_path)
+    rows = (tmp_path / "csv" / "scalars" / "reward" / "intrinsic" / "diayn.csv").read_text().split()
+    assert rows and all(abs(float(r.split(",")[1])) < 10 for r in rows)
+    assert any(k.startswith("diayn") or ".diayn." in k for k in checkpoint.load(tmp_path)["reward"])

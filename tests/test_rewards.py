@@ -67,11 +67,16 @@ def env():
 @pytest.mark.slow
 @pytest.mark.parametrize("reward,name,bound", COMPONENTS, ids=lambda x: x or "-")
 def test_contract(make_cfg, env, reward, name, bound):
+    from empower_rl.rewards.diayn import skill_primer, with_skills
+
+    env_cfg, skills = with_skills(ENV_CFG, OmegaConf.to_container(make_cfg(f"reward={reward}").reward))
+    if skills:  # a skill reward: the env as the run builds it, with the skill primer
+        env = make_env(env_cfg, num_envs=2, seed=0)
     comp, cfg = component(make_cfg, reward, name, bound, env)
     key = ("next", "intrinsic", comp.name)
 
     # the env path (_step), attached last to an env stepped in this process
-    attached = TransformedEnv(make_env(ENV_CFG, num_envs=2, seed=1), comp)
+    attached = TransformedEnv(make_env(env_cfg, num_envs=2, seed=1), comp)
     check_env_specs(attached)
     rollout = attached.rollout(20, break_when_any_done=False)
     via_env = rollout.get(key)
@@ -85,7 +90,8 @@ def test_contract(make_cfg, env, reward, name, bound):
     # and on a ParallelEnv-batched env (a transform belongs to one env: a second instance)
     parallel = TransformedEnv(
         ParallelEnv(2, functools.partial(make_task, ENV_CFG["task"])),
-        Compose(DoubleToFloat(), component(make_cfg, reward, name, bound, env)[0]),
+        Compose(DoubleToFloat(), *([skill_primer(comp.skills)] if skills else []),
+                component(make_cfg, reward, name, bound, env)[0]),
     )
     try:
         check_env_specs(parallel)

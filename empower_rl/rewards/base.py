@@ -55,6 +55,9 @@ class IntrinsicReward(Transform, abc.ABC):
     #: whether it reads the MI bound chosen with ``bound=`` (its config passes ``bound: ${bound}``):
     #: a run names the bound in its W&B group only when a component reads it
     reads_bound: ClassVar[bool] = False
+    #: whether it reads the episode's ``skill`` (DIAYN): the env then carries the skill primer and
+    #: the policy reads ``skill`` (``empower_rl.rewards.diayn.with_skills`` adds both)
+    reads_skill: ClassVar[bool] = False
 
     def __init__(
         self, *, name: str | None = None, lr: float = 1e-3, epochs: int = 1, minibatch_size: int | None = None

@@ -16,7 +16,8 @@ only for moving the object differently.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -28,6 +29,7 @@ from torchrl.modules import MLP
 from empower_rl.rewards.base import IntrinsicReward, MissingKeyError, require_key
 
 SKILL = "skill"
+PRIMER = "empower_rl.rewards.diayn.skill_primer"
 
 
 def skill_primer(skills: int = 5) -> TensorDictPrimer:
@@ -36,6 +38,35 @@ def skill_primer(skills: int = 5) -> TensorDictPrimer:
     if not isinstance(skills, int) or isinstance(skills, bool) or skills < 2:
         raise ValueError(f"skills={skills!r}: DIAYN needs an integer number of skills >= 2")
     return TensorDictPrimer({SKILL: OneHot(skills, dtype=torch.bool)}, random=True, expand_specs=True)
+
+
+def with_skills(env_cfg: Mapping[str, Any], reward_cfg: Mapping[str, Any] | None) -> tuple[dict, str | None]:
+    """``env_cfg`` with what a skill reward needs: the skill primer appended to ``transforms``
+    (``skills`` of the component, 5 by default) and ``skill`` added to ``policy_keys``, when a
+    component of ``reward_cfg`` reads the skill (``reads_skill``); and a line saying what was
+    added (None when nothing was). Both may be given in the config instead; then nothing is."""
+    from hydra.utils import get_class
+
+    env_cfg = dict(env_cfg)
+    nodes = [c for c in ((reward_cfg or {}).get("components") or {}).values()
+             if getattr(get_class(c["_target_"]), "reads_skill", False)]
+    if not nodes:
+        return env_cfg, None
+    skills = {int(c.get("skills", 5)) for c in nodes}
+    if len(skills) > 1:
+        raise ValueError(f"reward: the skill components ask for {sorted(skills)} skills; give them one skills value")
+    (k,) = skills
+    added = []
+    transforms = list(env_cfg.get("transforms") or [])
+    if not any(isinstance(t, Mapping) and t.get("_target_") == PRIMER for t in transforms):
+        transforms.append({"_target_": PRIMER, "skills": k})
+        added.append(f"the skill primer ({k} skills) to env.transforms")
+    keys = list(env_cfg.get("policy_keys") or [])
+    if SKILL not in keys:
+        keys.append(SKILL)
+        added.append(f"{SKILL!r} to env.policy_keys")
+    env_cfg.update(transforms=transforms, policy_keys=keys)
+    return env_cfg, ("reward reads the skill: added " + " and ".join(added)) if added else None
 
 
 class DIAYNReward(IntrinsicReward):
@@ -55,12 +86,14 @@ class DIAYNReward(IntrinsicReward):
     """
 
     name = "diayn"
+    reads_skill = True
 
     def __init__(
         self,
         *,
         observation_spec: Composite,
         action_spec: TensorSpec | None = None,
+        skills: int | None = None,
         input_keys: Sequence[str] = ("observation",),
         hidden: Sequence[int] = (256, 256),
         lr: float = 3e-4,
@@ -76,6 +109,8 @@ class DIAYNReward(IntrinsicReward):
         self.skills = int(skill.shape[-1])
         if self.skills < 2:
             raise ValueError(f"reward {self.name}: the skill has {self.skills} values; DIAYN needs >= 2")
+        if skills is not None and skills != self.skills:
+            raise ValueError(f"reward {self.name}: skills={skills}, but the env's skill has {self.skills} values")
         self.input_keys = list(input_keys)
         width = sum(int(require_key(observation_spec, k, self.name).shape[-1]) for k in self.input_keys)
         self.discriminator = MLP(in_features=width, out_features=self.skills, num_cells=list(hidden),
