@@ -28,6 +28,8 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from empower_rl.envs import _INFO_DTYPES
+
 #: the tasks the batched backend steps (the others run on ``backend: gymnasium``)
 BATCHED_TASKS = (
     "EmpowerRL/FetchBox-v0",
@@ -36,7 +38,6 @@ BATCHED_TASKS = (
     "EmpowerRL/FetchPickAndPlace-v0",
     "EmpowerRL/PR2Box-v0",
 )
-_INFO_DTYPES = {k: torch.bool for k in ("grasp", "contact", "near", "contact_left", "contact_right")}
 
 
 def check_task(task: str) -> None:
@@ -134,7 +135,8 @@ class BatchedEnv(EnvBase):
         if self._pool is None:
             fn(envs, self._readers[0], *args)
             return
-        parts = [np.intersect1d(c, envs) for c in self._chunks]
+        # every env (a step): the chunks as they are; a partial reset: each chunk's share
+        parts = self._chunks if len(envs) == self.num_envs else [np.intersect1d(c, envs) for c in self._chunks]
         jobs = [self._pool.submit(fn, p, rd, *args) for p, rd in zip(parts, self._readers) if len(p)]
         for j in jobs:
             j.result()

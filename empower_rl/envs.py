@@ -31,7 +31,7 @@ from torchrl.envs.gym_like import default_info_dict_reader
 from empower_rl.guards import FiniteSteps
 
 # info entries whose dtype is not float32 (everything else is read as a float32 scalar)
-_INFO_DTYPES = {"grasp": torch.bool, "contact": torch.bool}
+_INFO_DTYPES = {k: torch.bool for k in ("grasp", "contact", "near", "contact_left", "contact_right")}
 
 
 def make_task(task: str, *, info_keys: Sequence[str] = (), kwargs: Mapping[str, Any] | None = None) -> GymEnv:

@@ -92,14 +92,15 @@ def run_identity(cfg: DictConfig) -> tuple[str, str, list[str]]:
     return "-".join([algo, reward, *bound, cfg.env.name, f"s{cfg.seed}"]), group, tags + [f"figure:{figure}"] + list(cfg.logger.tags)
 
 
-def env_config(cfg: DictConfig) -> dict:
+def env_config(cfg: DictConfig, *, note: bool = False):
     """``cfg.env`` as the run's envs are built from it: with the skill primer and ``skill`` in
-    ``policy_keys`` when the reward reads the skill (:func:`empower_rl.rewards.diayn.with_skills`)."""
+    ``policy_keys`` when the reward reads the skill (:func:`empower_rl.rewards.diayn.with_skills`);
+    with ``note``, also the line saying what was added (None when nothing was)."""
     from empower_rl.rewards.diayn import with_skills
 
-    env_cfg, _ = with_skills(OmegaConf.to_container(cfg.env, resolve=True),
-                             OmegaConf.to_container(cfg.reward, resolve=False) if "reward" in cfg else None)
-    return env_cfg
+    env_cfg, added = with_skills(OmegaConf.to_container(cfg.env, resolve=True),
+                                 OmegaConf.to_container(cfg.reward, resolve=False) if "reward" in cfg else None)
+    return (env_cfg, added) if note else env_cfg
 
 
 def build_pieces(cfg: DictConfig):
@@ -166,9 +167,7 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
         return {}
     seed_everything(cfg.seed)
     env_cfg, reward, algorithm = build_pieces(cfg)
-    from empower_rl.rewards.diayn import with_skills
-
-    added = with_skills(OmegaConf.to_container(cfg.env, resolve=True), OmegaConf.to_container(cfg.reward))[1]
+    added = env_config(cfg, note=True)[1]
     if added:
         print(f"{run_dir}: {added}", file=sys.stderr, flush=True)
     if state is not None:

@@ -31,8 +31,6 @@ FETCH = Layout(
         ("touching", 1),  # how many finger bodies touch the object (0, 1, 2)
     )
 )
-#: width of a readings row
-WIDTH = FETCH.width
 col = FETCH.col
 
 

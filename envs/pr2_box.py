@@ -144,6 +144,13 @@ class PR2Reader:
         out[s["contact_left"]], out[s["contact_right"]] = e.finger_contacts(data)
 
 
+def pr2_reward(height, grasp, *, reward_scale: float, height_threshold: float) -> np.ndarray:
+    """The paper's PR2 reward: ``reward_scale * (h - height_threshold)`` while both fingers
+    touch the box (``grasp``) and it is at least ``height_threshold`` up; else 0."""
+    height, grasp = np.asarray(height, dtype=np.float64), np.asarray(grasp, dtype=bool)
+    return np.where(grasp & (height >= height_threshold), reward_scale * (height - height_threshold), 0.0)
+
+
 def pr2_outputs(r: np.ndarray, rest_height, dt: float, *, reward_scale: float, height_threshold: float):
     """Observations, reward and ``info`` of the PR2 task for readings ``[..., width]``."""
     obj = object_state_of(r, PR2, dt)
@@ -152,7 +159,7 @@ def pr2_outputs(r: np.ndarray, rest_height, dt: float, *, reward_scale: float, h
     height = PR2.col(r, "object_pos")[..., 2] - rest_height
     left, right = PR2.col(r, "contact_left")[..., 0] > 0, PR2.col(r, "contact_right")[..., 0] > 0
     grasp = left & right
-    reward = np.where(grasp & (height >= height_threshold), reward_scale * (height - height_threshold), 0.0)
+    reward = pr2_reward(height, grasp, reward_scale=reward_scale, height_threshold=height_threshold)
     grip_distance = np.linalg.norm(PR2.col(r, "grip_pos") - PR2.col(r, "object_pos"), axis=-1)
     info = {
         "object_height": height.astype(np.float32),
@@ -447,9 +454,7 @@ class PR2BoxEnv(gym.Env):
 
     def lift_reward(self, height: float, grasp: bool) -> float:
         """The paper's PR2 reward for a lift ``height`` (m) and a two-finger contact flag."""
-        if not grasp or height < self.height_threshold:
-            return 0.0
-        return self.reward_scale * (height - self.height_threshold)
+        return float(pr2_reward(height, grasp, reward_scale=self.reward_scale, height_threshold=self.height_threshold))
 
     def finger_contacts(self, data: mujoco.MjData | None = None) -> tuple[bool, bool]:
         """Whether the left and the right finger touch the box (in ``data``, or this env's)."""

@@ -99,8 +99,8 @@ def rollout_rate(cfg: dict, n: int, threads: int, steps: int) -> float:
         start = time.perf_counter()
         for _ in range(steps):
             for i, d in enumerate(datas):
-                env.tmpl.apply_action(d, rng.uniform(-1, 1, env._low.shape[0])) if hasattr(env.tmpl, "apply_action") \
-                    else None
+                if hasattr(env.tmpl, "apply_action"):  # the Fetch tasks: the action's mocap/servo writes
+                    env.tmpl.apply_action(d, rng.uniform(-1, 1, env._low.shape[0]))
                 mujoco.mj_getState(model, d, state[i], spec)
                 mujoco.mj_getState(model, d, control[i, 0], inputs)
             control[:, 1:] = control[:, :1]
