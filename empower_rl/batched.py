@@ -28,8 +28,6 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from empower_rl.envs import _INFO_DTYPES
-
 #: the tasks the batched backend steps (the others run on ``backend: gymnasium``)
 BATCHED_TASKS = (
     "EmpowerRL/FetchBox-v0",
@@ -101,6 +99,8 @@ class BatchedEnv(EnvBase):
 
     # -- specs -------------------------------------------------------------------------
     def _make_specs(self) -> None:
+        from envs.common import BOOL_INFO
+
         n, f64 = self.num_envs, torch.float64
         space = self.tmpl.observation_space
         obs = {k: Unbounded((n, *space[k].shape), dtype=f64, device=self.device) for k in space.spaces}
@@ -108,7 +108,7 @@ class BatchedEnv(EnvBase):
         for k in self.info_keys:
             if k not in info:
                 raise ValueError(f"env.info_keys: {k!r} is not an info entry of {self.task}; it has {', '.join(info)}")
-            obs[k] = Unbounded((n,), dtype=_INFO_DTYPES.get(k, torch.float32), device=self.device)
+            obs[k] = Unbounded((n,), dtype=torch.bool if k in BOOL_INFO else torch.float32, device=self.device)
         self.observation_spec = Composite(obs, shape=(n,), device=self.device)
         low = torch.as_tensor(self.tmpl.action_space.low, dtype=torch.float32).expand(n, -1)
         high = torch.as_tensor(self.tmpl.action_space.high, dtype=torch.float32).expand(n, -1)

@@ -30,8 +30,12 @@ from torchrl.envs.gym_like import default_info_dict_reader
 
 from empower_rl.guards import FiniteSteps
 
-# info entries whose dtype is not float32 (everything else is read as a float32 scalar)
-_INFO_DTYPES = {k: torch.bool for k in ("grasp", "contact", "near", "contact_left", "contact_right")}
+
+def info_dtype(key: str) -> torch.dtype:
+    """The dtype of info entry ``key`` in a TensorDict: bool for envs.common.BOOL_INFO, else float32."""
+    from envs.common import BOOL_INFO
+
+    return torch.bool if key in BOOL_INFO else torch.float32
 
 
 def make_task(task: str, *, info_keys: Sequence[str] = (), kwargs: Mapping[str, Any] | None = None) -> GymEnv:
@@ -41,7 +45,7 @@ def make_task(task: str, *, info_keys: Sequence[str] = (), kwargs: Mapping[str, 
     env = GymEnv(task, **dict(kwargs or {}))
     if info_keys:
         spec = Composite(
-            {k: Unbounded((), dtype=_INFO_DTYPES.get(k, torch.float32)) for k in info_keys}
+            {k: Unbounded((), dtype=info_dtype(k)) for k in info_keys}
         )
         env.set_info_dict_reader(default_info_dict_reader(list(info_keys), spec=spec))
     return env
@@ -65,7 +69,7 @@ def _gymnasium_env(env_cfg: Mapping[str, Any], num_envs: int, info_keys: list[st
     base = GymWrapper(vector, device=device)
     if info_keys:
         spec = Composite(
-            {k: Unbounded((num_envs,), dtype=_INFO_DTYPES.get(k, torch.float32)) for k in info_keys},
+            {k: Unbounded((num_envs,), dtype=info_dtype(k)) for k in info_keys},
             shape=(num_envs,),
         )
         base.set_info_dict_reader(default_info_dict_reader(info_keys, spec=spec))

@@ -111,6 +111,11 @@ def object_state(model: mujoco.MjModel, data: mujoco.MjData, site: str, dt: floa
     return object_state_of(r, _OBJECT, dt, rotation)
 
 
+#: the info entries that are booleans; every other info entry is a float (both backends'
+#: info specs read this: empower_rl.envs for gymnasium, empower_rl.batched)
+BOOL_INFO = frozenset({"grasp", "contact", "near", "contact_left", "contact_right"})
+
+
 def one_env_info(info: dict[str, np.ndarray]) -> dict[str, Any]:
     """Entry 0 of batched ``info`` arrays, as a gymnasium task's ``info``: numpy scalars (TorchRL's
     info reader reads ``.dtype``), except booleans, which are 0-d bool arrays: gymnasium's
