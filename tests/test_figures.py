@@ -16,6 +16,8 @@ from empower_rl.train import run
 from .conftest import CONF, ROOT, TINY
 
 FIGURES = sorted(p.stem for p in (CONF / "experiment").glob("fig*.yaml"))
+#: the skills figures (5 and 6) are one qualitative run each in the paper: seeds are ours
+SKILLS = ("fig5_empowerment_diayn", "fig6_diayn")
 
 
 def test_every_figure_of_the_paper_has_a_file():
@@ -39,7 +41,8 @@ def test_figure_sweeps_the_papers_methods_and_seeds_once_each(figure):
     for job in jobs:
         validate(job)
     pr2 = jobs[0].env.name.startswith("pr2")
-    assert swept(jobs[0], "seed") == [str(s) for s in range(8 if pr2 else 10)]  # the paper's seeds
+    seeds = 3 if figure in SKILLS else 8 if pr2 else 10  # the paper's seeds (skills: ours)
+    assert swept(jobs[0], "seed") == [str(s) for s in range(seeds)]
     assert {job.collector.num_envs for job in jobs} == {40 if pr2 else 60}  # and env counts
     assert len({job.logger.group for job in jobs}) == 1 and jobs[0].logger.group
     assert OmegaConf.to_container(jobs[0].hydra.sweep, resolve=False)["dir"].startswith(
@@ -62,6 +65,15 @@ def test_figure_3e_pairs_her_with_empowerment_and_its_alias_runs_her_alone():
     her = sweep_jobs(["experiment=figure3e_her"])
     assert {(j.hydra.runtime.choices.algorithm, j.logger.group) for j in her} == {("ddpg_her", "fig3e_pick_place")}
     assert OmegaConf.to_container(her[0].algorithm) == OmegaConf.to_container(jobs[1].algorithm)
+
+
+def test_the_two_skills_figures_differ_only_in_the_reward():
+    fig5, fig6 = (sweep_jobs([f"experiment={f}", "seed=0"])[0] for f in SKILLS)
+    assert (fig5.hydra.runtime.choices.reward, fig6.hydra.runtime.choices.reward) == ("empowerment_diayn", "diayn")
+    assert fig5.reward.components.diayn == fig6.reward.components.diayn  # the same skills, same discriminator
+    assert "empowerment" in fig5.reward.components and "empowerment" not in fig6.reward.components
+    rest = [k for k in fig5 if k not in ("hydra", "reward", "logger")]
+    assert OmegaConf.masked_copy(fig5, rest) == OmegaConf.masked_copy(fig6, rest)
 
 
 def train(*args: str) -> subprocess.CompletedProcess:
