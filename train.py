@@ -7,6 +7,7 @@ training (guards.py) stops the run with one line naming the key and the frame, e
 the last good checkpoint kept.
 """
 
+import os
 import sys
 
 import hydra
@@ -22,6 +23,8 @@ def fail(err: Exception, status: int = 2) -> None:
 
 @hydra.main(version_base="1.3", config_path="conf", config_name="config")
 def main(cfg: DictConfig) -> None:
+    if cfg.evaluation.get("video") and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+        os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: offscreen rendering
     from empower_rl.guards import EXIT_STATUS, NonFiniteError
     from empower_rl.train import Interrupted, WorkerDied, run
 

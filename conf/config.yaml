@@ -26,7 +26,9 @@ checkpoint_every_minutes: null   # also checkpoint every N minutes of wall time 
 checkpoint_replay: true   # replay algorithms: checkpoints also keep the replay buffer
 evaluation:               # the deterministic policy, extrinsic return and success only
   every_frames: 100000    # null: never (the end of training always evaluates when set)
-  episodes: 10
+  episodes: 10            # a skill run: per skill (and per-skill metrics, empower_rl/evaluate.py)
+  video: false            # true: a GIF of one episode (each skill's) at each evaluation, under
+                          # <run dir>/videos and in W&B (offscreen rendering, MUJOCO_GL=egl)
 progress: true            # the console progress bar
 
 hydra:

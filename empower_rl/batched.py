@@ -38,6 +38,16 @@ BATCHED_TASKS = (
 )
 
 
+def info_spec(key: str, batch: tuple[int, ...] = (), device=None) -> Unbounded:
+    """The spec of info entry ``key`` with ``batch`` leading dims, on both backends (the
+    gymnasium one's info reader too): bool for envs.common.BOOL_INFO, else float32; a scalar
+    per env unless envs.common.INFO_SHAPES gives a shape."""
+    from envs.common import BOOL_INFO, INFO_SHAPES
+
+    return Unbounded((*batch, *INFO_SHAPES.get(key, ())), dtype=torch.bool if key in BOOL_INFO else torch.float32,
+                     device=device)
+
+
 def check_task(task: str) -> None:
     """Refuse, in one line, a task the batched backend does not step."""
     if task not in BATCHED_TASKS:
@@ -99,8 +109,6 @@ class BatchedEnv(EnvBase):
 
     # -- specs -------------------------------------------------------------------------
     def _make_specs(self) -> None:
-        from envs.common import BOOL_INFO
-
         n, f64 = self.num_envs, torch.float64
         space = self.tmpl.observation_space
         obs = {k: Unbounded((n, *space[k].shape), dtype=f64, device=self.device) for k in space.spaces}
@@ -108,7 +116,7 @@ class BatchedEnv(EnvBase):
         for k in self.info_keys:
             if k not in info:
                 raise ValueError(f"env.info_keys: {k!r} is not an info entry of {self.task}; it has {', '.join(info)}")
-            obs[k] = Unbounded((n,), dtype=torch.bool if k in BOOL_INFO else torch.float32, device=self.device)
+            obs[k] = info_spec(k, (n,), device=self.device)
         self.observation_spec = Composite(obs, shape=(n,), device=self.device)
         low = torch.as_tensor(self.tmpl.action_space.low, dtype=torch.float32).expand(n, -1)
         high = torch.as_tensor(self.tmpl.action_space.high, dtype=torch.float32).expand(n, -1)

@@ -100,6 +100,7 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("checkpoint_every_minutes", Rule("a positive number of minutes", POSITIVE.accepts).or_null()),
     ("evaluation.every_frames", POSITIVE_INT.or_null()),
     ("evaluation.episodes", POSITIVE_INT),
+    ("evaluation.video", BOOL),
     ("reward.*.minibatch_size", POSITIVE_INT.or_null()),  # null: the whole batch at once
     ("*.lr", POSITIVE),
     ("*_lr", POSITIVE),

@@ -15,7 +15,7 @@ from typing import Any
 import gymnasium as gym
 import torch
 from hydra.utils import instantiate
-from torchrl.data import Composite, Unbounded
+from torchrl.data import Composite
 from torchrl.envs import (
     Compose,
     DoubleToFloat,
@@ -28,14 +28,8 @@ from torchrl.envs import (
 )
 from torchrl.envs.gym_like import default_info_dict_reader
 
+from empower_rl.batched import info_spec
 from empower_rl.guards import FiniteSteps
-
-
-def info_dtype(key: str) -> torch.dtype:
-    """The dtype of info entry ``key`` in a TensorDict: bool for envs.common.BOOL_INFO, else float32."""
-    from envs.common import BOOL_INFO
-
-    return torch.bool if key in BOOL_INFO else torch.float32
 
 
 def make_task(task: str, *, info_keys: Sequence[str] = (), kwargs: Mapping[str, Any] | None = None) -> GymEnv:
@@ -44,9 +38,7 @@ def make_task(task: str, *, info_keys: Sequence[str] = (), kwargs: Mapping[str, 
 
     env = GymEnv(task, **dict(kwargs or {}))
     if info_keys:
-        spec = Composite(
-            {k: Unbounded((), dtype=info_dtype(k)) for k in info_keys}
-        )
+        spec = Composite({k: info_spec(k) for k in info_keys})
         env.set_info_dict_reader(default_info_dict_reader(list(info_keys), spec=spec))
     return env
 
@@ -69,7 +61,7 @@ def _gymnasium_env(env_cfg: Mapping[str, Any], num_envs: int, info_keys: list[st
     base = GymWrapper(vector, device=device)
     if info_keys:
         spec = Composite(
-            {k: Unbounded((num_envs,), dtype=info_dtype(k)) for k in info_keys},
+            {k: info_spec(k, (num_envs,)) for k in info_keys},
             shape=(num_envs,),
         )
         base.set_info_dict_reader(default_info_dict_reader(info_keys, spec=spec))

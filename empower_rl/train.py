@@ -238,6 +238,9 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                                 "perf/collect_s": collected - tic, "perf/update_s": toc - collected})
                 if evaluate is not None and (every[1].due(frames) or frames >= col.total_frames):
                     metrics.update(evaluate(algorithm.policy))
+                    if ev.get("video"):
+                        logger.log_videos(evaluate.videos(algorithm.policy, run_dir / "videos", frames=frames),
+                                          step=frames)
                 logger.log(metrics, step=frames)  # log
                 logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in PROGRESS if k in metrics})
                 if every[0].due(frames) | clock.due():  # checkpoint (both periods advance)

@@ -112,8 +112,10 @@ def object_state(model: mujoco.MjModel, data: mujoco.MjData, site: str, dt: floa
 
 
 #: the info entries that are booleans; every other info entry is a float (both backends'
-#: info specs read this: empower_rl.envs for gymnasium, empower_rl.batched)
+#: info specs read these two tables: empower_rl.envs for gymnasium, empower_rl.batched)
 BOOL_INFO = frozenset({"grasp", "contact", "near", "contact_left", "contact_right"})
+#: the info entries that are not scalars, with their shape per env (the others are scalars)
+INFO_SHAPES = {"grip_pos": (3,)}  # the end effector's position, world frame (m)
 
 
 def one_env_info(info: dict[str, np.ndarray]) -> dict[str, Any]:

@@ -20,7 +20,8 @@ table, 4-D action (gripper displacement x, y, z and finger command, each in [-1,
   distance condition), ``contact`` (a finger touches the object), ``grasp`` (both do),
   ``extrinsic_reward``, ``is_success`` (1.0 while the reward is positive) and ``tilt``
   (rad, the angle between the object's own z axis and the world's: a standing cylinder that
-  was knocked over reads about pi/2), as numpy scalars (booleans as 0-d bool arrays);
+  was knocked over reads about pi/2), as numpy scalars (booleans as 0-d bool arrays), and
+  ``grip_pos`` (3,), the gripper centre in the world frame (m);
 - resets let the object settle on the table (``settle_substeps`` physics steps with the
   robot held still) so that ``object_state`` after reset is already at rest.
 """

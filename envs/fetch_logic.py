@@ -144,6 +144,7 @@ def lift_info(r: np.ndarray, rest_height, *, reward_scale: float, height_thresho
         "extrinsic_reward": reward.astype(np.float32),
         "is_success": (reward > 0.0).astype(np.float32),
         "tilt": np.arccos(np.clip(col(r, "object_mat")[..., 8], -1.0, 1.0)).astype(np.float32),
+        "grip_pos": grip.astype(np.float32),
     }
 
 
@@ -164,7 +165,9 @@ def pick_place_info(r: np.ndarray, goal: np.ndarray, height_offset: float, dista
     return {
         "is_success": goal_success(col(r, "object_pos"), goal, distance_threshold),
         "object_height": (col(r, "object_pos")[..., 2] - height_offset).astype(np.float32),
+        "contact": col(r, "touching")[..., 0] > 0,
         "grasp": col(r, "touching")[..., 0] == 2,
+        "grip_pos": col(r, "grip_pos").astype(np.float32),
     }
 
 

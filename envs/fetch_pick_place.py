@@ -7,8 +7,9 @@ observation, goal sampling); what changes:
   (the paper's "Extrinsic Task Rewards"; gymnasium-robotics gives -1/0). ``compute_reward``
   follows, so HER relabelling gets the same reward for a substituted goal.
 - observation dict gains ``object_state`` (12,), see :func:`envs.common.object_state`.
-- ``info`` carries ``is_success``, ``object_height`` (m above its resting height) and
-  ``grasp`` (both fingers touch the object).
+- ``info`` carries ``is_success``, ``object_height`` (m above its resting height),
+  ``contact`` (a finger touches the object), ``grasp`` (both do) and ``grip_pos`` (3,), the
+  gripper centre in the world frame (m).
 - resets let the object settle on the table (``settle_substeps`` physics steps with the
   robot held still): upstream, the object still moves by ~1e-4 over the first steps, so
   robot motion alone would seem to change ``object_state``.

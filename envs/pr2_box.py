@@ -35,7 +35,8 @@ the box and it is at least 0.012 m above its resting height on the table, else 0
 
 ``info`` (numpy scalars): ``object_height`` (h, m), ``grip_distance`` (m), ``contact_left``,
 ``contact_right``, ``contact`` (either finger touches the box), ``grasp`` (both do),
-``extrinsic_reward``, ``is_success`` (1.0 while the reward is positive).
+``extrinsic_reward``, ``is_success`` (1.0 while the reward is positive); and ``grip_pos`` (3,),
+the gripper centre in the world frame (m).
 """
 
 from __future__ import annotations
@@ -170,6 +171,7 @@ def pr2_outputs(r: np.ndarray, rest_height, dt: float, *, reward_scale: float, h
         "grasp": grasp,
         "extrinsic_reward": reward.astype(np.float32),
         "is_success": (reward > 0.0).astype(np.float32),
+        "grip_pos": PR2.col(r, "grip_pos").astype(np.float32),
     }
     return {"observation": obs, "object_state": obj}, reward, info
 

@@ -10,6 +10,11 @@ class of the run's task with ``render_mode="rgb_array"`` (offscreen: ``MUJOCO_GL
 frames evenly spaced in time, each titled with its step, the object's height above rest and
 whether the fingers grasp it; the row says the episode's return.
 
+A skill run (``reward=diayn``, ``reward=empowerment_diayn``) plays one skill held fixed for
+the whole episode: ``--skill k`` that one, ``--all-skills`` (the default for such a run) each
+in turn, from the same reset seeds, so that the rows differ by the skill only; the files are
+``<out>_skill<k>_ep<i>.gif`` and the sheet has a row per skill and episode.
+
 The checkpoint must be one this code can load (the same networks); a run trained by an older
 frozen worktree is rendered by that worktree's code with this file on the path.
 """
@@ -22,9 +27,9 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import torch
 from omegaconf import OmegaConf
-from tensordict import TensorDict
+
+from empower_rl.evaluate import render_episode, skill_count
 
 
 class VideoError(Exception):
@@ -46,36 +51,9 @@ def load_policy(run_dir: Path):
     return env_cfg, algorithm.policy, int(state["frames"])
 
 
-def episode(env_cfg: dict, policy, *, seed: int, size: int) -> tuple[list[np.ndarray], list[dict], float]:
-    """Frames, per-step info and the extrinsic return of one deterministic episode."""
-    import gymnasium as gym
-    from torchrl.envs.utils import ExplorationType, set_exploration_type
-
-    import envs  # noqa: F401  (registers the suite)
-
-    env = gym.make(env_cfg["task"], render_mode="rgb_array", width=size, height=size,
-                   max_episode_steps=env_cfg.get("max_episode_steps"), **dict(env_cfg.get("kwargs") or {}))
-    keys = list(env_cfg["policy_keys"])
-    try:
-        obs, info = env.reset(seed=seed)
-        frames, infos, total, done = [env.render()], [info], 0.0, False
-        while not done:
-            td = TensorDict({k: torch.as_tensor(np.asarray(obs[k]), dtype=torch.float32)[None] for k in keys}, [1])
-            with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-                action = policy(td)["action"][0].numpy()
-            obs, reward, terminated, truncated, info = env.step(action)
-            total += float(reward)
-            done = terminated or truncated
-            frames.append(env.render())
-            infos.append(info)
-        return frames, infos, total
-    finally:
-        env.close()
-
-
 def contact_sheet(rows: Sequence[tuple[list[np.ndarray], list[dict], float]], out: Path, *, columns: int,
-                  title: str) -> None:
-    """A grid: one row per episode, ``columns`` frames evenly spaced over it."""
+                  title: str, labels: Sequence[str] | None = None) -> None:
+    """A grid: one row per episode (``labels``: what each row is), ``columns`` frames evenly spaced over it."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -92,7 +70,7 @@ def contact_sheet(rows: Sequence[tuple[list[np.ndarray], list[dict], float]], ou
             h = float(infos[t].get("object_height", np.nan))
             grasp = " grasp" if bool(infos[t].get("grasp", False)) else ""
             ax.set_title(f"t={t}  h={100 * h:.1f} cm{grasp}", fontsize=7)
-        axes[r, 0].set_ylabel(f"episode {r}\nreturn {total:.1f}", fontsize=8)
+        axes[r, 0].set_ylabel(f"{labels[r] if labels else f'episode {r}'}\nreturn {total:.1f}", fontsize=8)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -108,6 +86,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--columns", type=int, default=8, help="frames per episode on the contact sheet")
     parser.add_argument("--size", type=int, default=192, help="frame width and height, pixels")
     parser.add_argument("--no-gif", action="store_true", help="only the contact sheet")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--skill", type=int, default=None, help="a skill run: play this skill (0 to K-1)")
+    which.add_argument("--all-skills", action="store_true", help="a skill run: play each skill (its default)")
     args = parser.parse_args(argv)
     try:
         if args.episodes < 1 or args.columns < 1:
@@ -115,25 +96,35 @@ def main(argv: Sequence[str] | None = None) -> None:
         if not args.run.is_dir():
             raise VideoError(f"{args.run}: no such run directory")
         env_cfg, policy, frames_trained = load_policy(args.run)
+        skills = skill_count(env_cfg)
+        if skills is None and (args.skill is not None or args.all_skills):
+            raise VideoError(f"{args.run}: its reward reads no skill, so --skill/--all-skills do not apply")
+        if skills is not None and args.skill is not None and not 0 <= args.skill < skills:
+            raise VideoError(f"--skill={args.skill}: {args.run} has {skills} skills, 0-{skills - 1}")
     except VideoError as err:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
     import imageio.v3 as iio
 
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    rows = [episode(env_cfg, policy, seed=args.seed + i, size=args.size) for i in range(args.episodes)]
+    played = [None] if skills is None else [args.skill] if args.skill is not None else list(range(skills))
+    jobs = [(k, i) for k in played for i in range(args.episodes)]
+    rows = [render_episode(env_cfg, policy, seed=args.seed + i, size=args.size, skill=None if k is None else (k, skills))
+            for k, i in jobs]
+    names = [f"ep{i}" if k is None else f"skill{k}_ep{i}" for k, i in jobs]
     written = []
     if not args.no_gif:
-        for i, (frames, _, _) in enumerate(rows):
-            path = args.out.parent / f"{args.out.name}_ep{i}.gif"
+        for name, (frames, _, _) in zip(names, rows, strict=True):
+            path = args.out.parent / f"{args.out.name}_{name}.gif"
             iio.imwrite(path, np.stack(frames), duration=40, loop=0)
             written.append(str(path))
     sheet = args.out.parent / f"{args.out.name}_sheet.png"
     title = f"{args.run.name}: {env_cfg['task']}, {frames_trained:,} frames, deterministic policy, reset seeds {args.seed}-{args.seed + args.episodes - 1}"
-    contact_sheet(rows, sheet, columns=args.columns, title=title)
+    labels = [f"episode {i}" if k is None else f"skill {k}, episode {i}" for k, i in jobs]
+    contact_sheet(rows, sheet, columns=args.columns, title=title, labels=labels)
     written.append(str(sheet))
     returns = ", ".join(f"{total:.1f}" for _, _, total in rows)
-    print(f"{args.run}: {args.episodes} episodes, returns {returns}; wrote {', '.join(written)}")
+    print(f"{args.run}: {len(rows)} episodes, returns {returns}; wrote {', '.join(written)}")
 
 
 if __name__ == "__main__":

@@ -32,12 +32,34 @@ SKILL = "skill"
 PRIMER = "empower_rl.rewards.diayn.skill_primer"
 
 
-def skill_primer(skills: int = 5) -> TensorDictPrimer:
+class _FixedSkills:
+    """The ``default_value`` of a fixed-skill primer: env i of the batch gets skill
+    ``fixed[i % len(fixed)]`` (a class, not a lambda, so that the transform pickles)."""
+
+    def __init__(self, primer: TensorDictPrimer, skills: int, fixed: Sequence[int]) -> None:
+        self.primer, self.skills, self.fixed = primer, skills, torch.as_tensor(list(fixed))
+
+    def __call__(self) -> torch.Tensor:
+        shape = self.primer.primers[SKILL].shape[:-1]  # the env's batch, once the primer is expanded to it
+        index = self.fixed[torch.arange(shape.numel()) % len(self.fixed)].reshape(shape)
+        return nn.functional.one_hot(index, self.skills).bool()
+
+
+def skill_primer(skills: int = 5, fixed: int | Sequence[int] | None = None) -> TensorDictPrimer:
     """The env transform that draws a skill z ~ Uniform{0..K-1} at each reset of an env and
-    keeps it (one-hot ``skill``, bool) through the episode."""
+    keeps it (one-hot ``skill``, bool) through the episode; with ``fixed``, env i always runs
+    skill ``fixed[i % len(fixed)]`` instead (one int: every env), for evaluation."""
     if not isinstance(skills, int) or isinstance(skills, bool) or skills < 2:
         raise ValueError(f"skills={skills!r}: DIAYN needs an integer number of skills >= 2")
-    return TensorDictPrimer({SKILL: OneHot(skills, dtype=torch.bool)}, random=True, expand_specs=True)
+    spec = {SKILL: OneHot(skills, dtype=torch.bool)}
+    if fixed is None:
+        return TensorDictPrimer(spec, random=True, expand_specs=True)
+    fixed = [fixed] if isinstance(fixed, int) else list(fixed)
+    if not fixed or any(not isinstance(k, int) or isinstance(k, bool) or not 0 <= k < skills for k in fixed):
+        raise ValueError(f"fixed={fixed!r}: skills are integers 0-{skills - 1}")
+    primer = TensorDictPrimer(spec, expand_specs=True)
+    primer.default_value = {SKILL: _FixedSkills(primer, skills, fixed)}
+    return primer
 
 
 def with_skills(env_cfg: Mapping[str, Any], reward_cfg: Mapping[str, Any] | None) -> tuple[dict, str | None]:
