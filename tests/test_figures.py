@@ -72,6 +72,11 @@ def test_the_two_skills_figures_differ_only_in_the_reward():
     assert (fig5.hydra.runtime.choices.reward, fig6.hydra.runtime.choices.reward) == ("empowerment_diayn", "diayn")
     assert fig5.reward.components.diayn == fig6.reward.components.diayn  # the same skills, same discriminator
     assert "empowerment" in fig5.reward.components and "empowerment" not in fig6.reward.components
+    # Empowerment+DIAYN is the paper's Empowerment+ICM, adaptive switch included, plus DIAYN
+    emp_icm = sweep_jobs(["experiment=fig3a_box", "reward=empowerment_icm", "seed=0"])[0].reward
+    assert fig5.reward.adaptive == emp_icm.adaptive and fig5.reward.adaptive.icm == "icm"
+    assert {k: v for k, v in fig5.reward.components.items() if k != "diayn"} == dict(emp_icm.components)
+    assert fig6.reward.adaptive is None and list(fig6.reward.components) == ["diayn"]
     rest = [k for k in fig5 if k not in ("hydra", "reward", "logger")]
     assert OmegaConf.masked_copy(fig5, rest) == OmegaConf.masked_copy(fig6, rest)
 
