@@ -1,8 +1,9 @@
-"""DIAYN (issue 15, first part): the skill primer, the reward's contract and its property.
+"""DIAYN (issue 15): the skill primer, the reward's contract and its property, tiny runs.
 
-The reward is not yet a ``conf/reward`` option (the policy must read ``skill`` first), so the
-contract is checked here on a hand-built env with the primer, as tests/test_rewards.py checks
-the shipped rewards: env path = batch path, specs, a state_dict round trip.
+tests/test_rewards.py checks the shipped ``reward=diayn`` and ``reward=empowerment_diayn``
+with the other rewards (env path = batch path, specs, ParallelEnv); this file checks the
+reward on a hand-built env with the primer, its state_dict round trip and what it learns.
+The fixed-skill primer and per-skill evaluation: tests/test_skills.py.
 """
 
 from __future__ import annotations
