@@ -24,7 +24,7 @@ resume: auto              # auto: continue this run dir's own checkpoint if it h
 checkpoint_every_frames: 100000
 checkpoint_every_minutes: null   # also checkpoint every N minutes of wall time (a float)
 checkpoint_replay: true   # replay algorithms: checkpoints also keep the replay buffer
-evaluation:               # the deterministic policy, extrinsic return and success only
+evaluation:               # the deterministic policy: extrinsic return and success (a skill run: per skill)
   every_frames: 100000    # null: never (the end of training always evaluates when set)
   episodes: 10            # a skill run: per skill (and per-skill metrics, empower_rl/evaluate.py)
   video: false            # true: a GIF of one episode (each skill's) at each evaluation, under

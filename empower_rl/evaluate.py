@@ -55,7 +55,7 @@ def fixed_skill_config(env_cfg: Mapping[str, Any], skills: list[int]) -> dict:
     return env_cfg
 
 
-def _first_episode(rollout: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
+def first_episode(rollout: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
     """``(valid [E, T], last [E])``: the steps of each env's first episode and its last step."""
     done = rollout.get(("next", "done")).squeeze(-1)  # [E, T]
     ended = done.float().cumsum(-1)
@@ -77,7 +77,7 @@ def rollout_metrics(rollout: TensorDictBase, success_key: str | None) -> dict[st
 
 def per_episode(rollout: TensorDictBase) -> dict[str, torch.Tensor]:
     """Each env's first episode of ``rollout`` [E, T] as the numbers of :data:`SKILL_COLUMNS`, [E] each."""
-    valid, last = _first_episode(rollout)
+    valid, last = first_episode(rollout)
     rows = torch.arange(rollout.shape[0])
     nxt = rollout.get("next")
     obj = nxt.get("object_state")[rows, last, :3] - rollout.get("object_state")[:, 0, :3]
@@ -145,7 +145,7 @@ def render_episode(env_cfg: Mapping[str, Any], policy, *, seed: int, size: int, 
             td = TensorDict({k: torch.as_tensor(np.asarray(obs[k]), dtype=torch.float32)[None] for k in keys}
                             | fixed, [1])
             with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-                action = policy(td)["action"][0].numpy()
+                action = policy(td)["action"][0].cpu().numpy()
             obs, reward, terminated, truncated, info = env.step(action)
             total += float(reward)
             done = terminated or truncated
@@ -189,14 +189,16 @@ class Evaluator:
 
     def videos(self, policy, out_dir: Path, *, frames: int, size: int = 160) -> dict[str, Path]:
         """One rendered episode of the policy (of each skill, a skill run) as GIFs
-        ``<out_dir>/eval_<frames>[_skill<k>].gif``: ``{metric name: path}``."""
+        ``<out_dir>/eval_<frames>[_skill<k>].gif``: ``{metric name: path}``; rendered by the
+        task's gymnasium class from the last call's seed: an episode like the scored ones (the
+        same start distribution), not one of them (TorchRL resets once more after seeding)."""
         import imageio.v3 as iio
 
         out_dir.mkdir(parents=True, exist_ok=True)
         played = [None] if self.skills is None else list(range(self.skills))
         files = {}
         for k in played:
-            shots, _, _ = render_episode(self.env_cfg, policy, seed=self.seed + 10_000 * self.calls, size=size,
+            shots, _, _ = render_episode(self.env_cfg, policy, seed=self.seed + 10_000 * (self.calls - 1), size=size,
                                          skill=None if k is None else (k, self.skills))
             path = out_dir / (f"eval_{frames}" + ("" if k is None else f"_skill{k}") + ".gif")
             iio.imwrite(path, np.stack(shots), duration=40, loop=0)

@@ -102,14 +102,15 @@ class RunLogger:
 
     def log_videos(self, files: Mapping[str, Path], *, step: int) -> None:
         """Log GIF files (``{name: path}``, already under the run directory) to W&B at frame
-        ``step``. TorchRL's ``WandbLogger.log_video`` encodes a tensor and needs moviepy; a
-        ``wandb.Video`` of the file needs nothing more. CSV and TensorBoard keep the files only."""
+        ``step`` (TorchRL's per-group step keys, as scalars get). TorchRL's
+        ``WandbLogger.log_video`` encodes a tensor and needs moviepy; a ``wandb.Video`` of the
+        file needs nothing more. CSV and TensorBoard keep the files only."""
         for logger in self.loggers:
             if logger.__class__.__name__ == "WandbLogger":
                 import wandb
 
-                logger.experiment.log({**{name: wandb.Video(str(path), format="gif") for name, path in files.items()},
-                                       "eval/video/step": step})
+                logger.log_metrics({name: wandb.Video(str(path), format="gif") for name, path in files.items()},
+                                   step=step)
 
     def advance(self, frames: int, postfix: Mapping[str, float]) -> None:
         """Move the progress bar (frames done, frames/s and time left come from tqdm)."""

@@ -120,7 +120,7 @@ INFO_SHAPES = {"grip_pos": (3,)}  # the end effector's position, world frame (m)
 
 def one_env_info(info: dict[str, np.ndarray]) -> dict[str, Any]:
     """Entry 0 of batched ``info`` arrays, as a gymnasium task's ``info``: numpy scalars (TorchRL's
-    info reader reads ``.dtype``), except booleans, which are 0-d bool arrays: gymnasium's
+    info reader reads ``.dtype``; arrays for the entries of INFO_SHAPES), except booleans, which are 0-d bool arrays: gymnasium's
     ``SyncVectorEnv`` stacks those into bool arrays, but ``np.bool_`` scalars into object
     arrays, whose missing entries after a partial reset (``None``) no tensor can hold."""
     return {k: np.asarray(v[0]) if v.dtype == np.bool_ else v[0] for k, v in info.items()}

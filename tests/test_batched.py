@@ -23,7 +23,7 @@ from empower_rl.envs import make_env
 from envs.scripted import FetchLiftController, PR2LiftController
 
 LIFT_KEYS = ["is_success", "object_height", "grasp", "contact", "grip_pos"]
-INFO_KEYS = {t: (["is_success", "object_height", "grasp", "grip_pos"] if "PickAndPlace" in t else LIFT_KEYS) for t in BATCHED_TASKS}
+INFO_KEYS = {t: (["is_success", "object_height", "grasp", "contact", "grip_pos"] if "PickAndPlace" in t else LIFT_KEYS) for t in BATCHED_TASKS}
 INFO_KEYS["EmpowerRL/PR2Box-v0"] = [*LIFT_KEYS, "contact_left", "contact_right"]
 N = 3
 #: steps run and episode length: long enough for a scripted lift and a reset on every task

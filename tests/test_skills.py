@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -43,12 +44,15 @@ def test_a_fixed_skill_primer_holds_env_i_at_skill_i_mod_k_through_every_reset()
         r = env.rollout(25, break_when_any_done=False)  # 10-step episodes: two resets
         assert (_skills(r) == (torch.arange(7) % K)[:, None]).all()
         assert (r[SKILL].sum(-1) == 1).all()
+        td = r[:, -1]["next"].clone()
+        mask = torch.zeros(7, 1, dtype=torch.bool)
+        mask[3] = True
+        assert (_skills(env.reset(td.set("_reset", mask))) == torch.arange(7) % K).all()  # a partial reset too
     finally:
         env.close()
-    with pytest.raises(ValueError, match=r"fixed=\[5\]: skills are integers 0-4"):
-        skill_primer(K, fixed=5)
-    with pytest.raises(ValueError, match=r"fixed=\[\]: skills are integers 0-4"):
-        skill_primer(K, fixed=[])
+    for bad in (5, [], [0, -1], True):
+        with pytest.raises(ValueError, match=re.escape(f"fixed={bad!r}: expected a skill or a non-empty list of skills, integers 0-4")):
+            skill_primer(K, fixed=bad)
 
 
 def test_a_partial_reset_draws_a_new_skill_for_the_reset_env_only():
@@ -86,7 +90,7 @@ def _rollout(effector: torch.Tensor, obj: torch.Tensor, skills: int, steps: int 
         SKILL: skill, "grip_pos": grip[:, :-1], "object_state": state[:, :-1],
         "next": {"grip_pos": grip[:, 1:], "object_state": state[:, 1:], "object_height": height, "done": done,
                  "contact": touch, "grasp": touch & False, "episode_reward": torch.arange(e).float()[:, None, None]
-                 .expand(e, steps, 1)},
+                 .expand(e, steps, 1).clone()},
     }, [e, steps])
 
 
@@ -107,6 +111,21 @@ def test_per_skill_numbers_and_spread_of_a_rollout_whose_displacements_are_known
     assert metrics["eval/skills/object_spread"] == pytest.approx(0.04)
     assert metrics["eval/skills/effector_spread_within"] == pytest.approx(0, abs=1e-7)
     assert metrics["eval/skill1/effector_dy"] == table[1]["effector_dy"]
+
+
+def test_only_each_envs_first_episode_counts():
+    """Env 0 ends its first episode at step 1 (return 7) and then carries the effector 50 cm in a
+    second one; env 1 runs one episode of 3 steps: their numbers are their first episodes'."""
+    r = _rollout(torch.tensor([[0.1, 0, 0], [0.1, 0, 0]]), torch.zeros(2, 3), 2, steps=3)
+    r["next", "done"][0] = torch.tensor([[False], [True], [False]])
+    r["next", "done"][1] = torch.tensor([[False], [False], [True]])
+    r["next", "grip_pos"][0, 2] += torch.tensor([0.5, 0, 0])
+    r["next", "episode_reward"][0] = torch.tensor([[3.0], [7.0], [0.5]])
+    r["next", "contact"][0] = torch.tensor([True, False, True])
+    _, table = skill_metrics(r, 2)
+    assert table[0]["effector_dx"] == pytest.approx(0.1 * 2 / 3)  # at step 1 of the linear path
+    assert table[0]["return"] == pytest.approx(7.0) and table[0]["contact"] == pytest.approx(0.5)
+    assert table[1]["effector_dx"] == pytest.approx(0.1)
 
 
 def test_spread_is_zero_between_skills_that_do_the_same_and_counts_the_noise_within():

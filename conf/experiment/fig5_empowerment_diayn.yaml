@@ -5,7 +5,7 @@
 #   python train.py -m experiment=fig5_empowerment_diayn hydra.sweep.dir=$HOME/runs/fig5
 #   python -m empower_rl.analysis.staged fig5_empowerment_diayn --root $HOME/runs/skills \
 #       --stages 500000,1000000,2000000 --seeds 0 -- logger=csv progress=false   # CPU-sized
-#   python -m empower_rl.analysis.skills $HOME/runs/skills/empowerment_diayn-s0      # per-skill table
+#   python -m empower_rl.analysis.skills $HOME/runs/skills/empowerment_diayn-s0 --out fig5   # per-skill table
 #   python -m empower_rl.analysis.video $HOME/runs/skills/empowerment_diayn-s0 --all-skills --out fig5
 # The mix of DIAYN with Empowerment+ICM is a config choice (conf/reward/empowerment_diayn.yaml).
 defaults:

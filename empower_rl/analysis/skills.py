@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from empower_rl.analysis.video import VideoError, load_policy
-from empower_rl.evaluate import Evaluator, skill_count, skill_metrics
+from empower_rl.evaluate import Evaluator, first_episode, skill_count, skill_metrics
+from empower_rl.rewards.diayn import SKILL
 
 #: table columns: (header, key, scale)
 COLUMNS = [("object dx", "object_dx", 100), ("dy", "object_dy", 100), ("dz", "object_dz", 100),
@@ -60,22 +61,24 @@ def picture(rollout, skills: int, out: Path, *, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    skill = rollout.get("skill")[:, 0].float().argmax(-1).numpy()
+    skill = rollout.get(SKILL)[:, 0].float().argmax(-1).numpy()
+    _, last = first_episode(rollout)  # each env's first episode only, as the table
     grip = np.concatenate([rollout.get("grip_pos")[:, :1].numpy(), rollout.get(("next", "grip_pos")).numpy()], 1)
     obj = np.concatenate([rollout.get("object_state")[:, :1, :3].numpy(),
                           rollout.get(("next", "object_state"))[..., :3].numpy()], 1)
+    ends = last.numpy() + 1  # index of the episode's last state in grip/obj
     colours = plt.get_cmap("tab10")
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
     for ax, (a, b), name in zip(axes, [(0, 1), (0, 2)], ["from above (x, y)", "from the side (x, z)"], strict=True):
         for e in range(len(skill)):
             c = colours(skill[e] % 10)
-            ax.plot(grip[e, :, a], grip[e, :, b], color=c, lw=0.8, alpha=0.7,
+            n = ends[e]
+            ax.plot(grip[e, : n + 1, a], grip[e, : n + 1, b], color=c, lw=0.8, alpha=0.7,
                     label=f"skill {skill[e]}" if e < skills else None)
             ax.plot(grip[e, 0, a], grip[e, 0, b], "o", color=c, ms=3)
-            ax.plot(grip[e, -1, a], grip[e, -1, b], "x", color=c, ms=5)
-            d = obj[e, -1] - obj[e, 0]
-            if np.linalg.norm(d) > 0.005:  # the object moved at least 5 mm
-                ax.annotate("", xy=(obj[e, -1, a], obj[e, -1, b]), xytext=(obj[e, 0, a], obj[e, 0, b]),
+            ax.plot(grip[e, n, a], grip[e, n, b], "x", color=c, ms=5)
+            if np.linalg.norm(obj[e, n] - obj[e, 0]) > 0.005:  # the object moved at least 5 mm
+                ax.annotate("", xy=(obj[e, n, a], obj[e, n, b]), xytext=(obj[e, 0, a], obj[e, 0, b]),
                             arrowprops=dict(arrowstyle="->", color=c, lw=1.6))
         ax.plot(obj[:, 0, a], obj[:, 0, b], "s", color="0.4", ms=3, label="object at reset")
         ax.set_xlabel("xyz"[a] + " (m)")

@@ -40,7 +40,8 @@ class _FixedSkills:
         self.primer, self.skills, self.fixed = primer, skills, torch.as_tensor(list(fixed))
 
     def __call__(self) -> torch.Tensor:
-        shape = self.primer.primers[SKILL].shape[:-1]  # the env's batch, once the primer is expanded to it
+        parent = self.primer.parent  # the env's batch (a clone's spec may not be expanded to it)
+        shape = parent.batch_size if parent is not None else self.primer.primers[SKILL].shape[:-1]
         index = self.fixed[torch.arange(shape.numel()) % len(self.fixed)].reshape(shape)
         return nn.functional.one_hot(index, self.skills).bool()
 
@@ -54,9 +55,11 @@ def skill_primer(skills: int = 5, fixed: int | Sequence[int] | None = None) -> T
     spec = {SKILL: OneHot(skills, dtype=torch.bool)}
     if fixed is None:
         return TensorDictPrimer(spec, random=True, expand_specs=True)
-    fixed = [fixed] if isinstance(fixed, int) else list(fixed)
+    given = fixed
+    fixed = ([fixed] if isinstance(fixed, int) and not isinstance(fixed, bool)
+             else list(fixed) if isinstance(fixed, Sequence) and not isinstance(fixed, str) else [])
     if not fixed or any(not isinstance(k, int) or isinstance(k, bool) or not 0 <= k < skills for k in fixed):
-        raise ValueError(f"fixed={fixed!r}: skills are integers 0-{skills - 1}")
+        raise ValueError(f"fixed={given!r}: expected a skill or a non-empty list of skills, integers 0-{skills - 1}")
     primer = TensorDictPrimer(spec, expand_specs=True)
     primer.default_value = {SKILL: _FixedSkills(primer, skills, fixed)}
     return primer
