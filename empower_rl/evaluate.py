@@ -64,24 +64,26 @@ def first_episode(rollout: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
     return valid, last
 
 
+def at_end(rollout: TensorDictBase, key, last: torch.Tensor) -> torch.Tensor:
+    """``("next", key)`` at each env's step ``last`` [E]: [E, ...]."""
+    return rollout.get(("next", key))[torch.arange(rollout.shape[0]), last]
+
+
 def rollout_metrics(rollout: TensorDictBase, success_key: str | None) -> dict[str, float]:
     """Mean extrinsic return (and success) of each env's first episode of ``rollout`` [E, T]."""
-    nxt = rollout.get("next")
-    done = nxt.get("done").squeeze(-1)
-    first = done.float().cumsum(-1).eq(1) & done  # each env's first episode end
-    metrics = {"eval/episode_return": float(nxt.get("episode_reward").squeeze(-1)[first].mean())}
+    _, last = first_episode(rollout)
+    metrics = {"eval/episode_return": float(at_end(rollout, "episode_reward", last).mean())}
     if success_key:
-        metrics["eval/success_rate"] = float(nxt.get(success_key)[first].float().mean())
+        metrics["eval/success_rate"] = float(at_end(rollout, success_key, last).float().mean())
     return metrics
 
 
 def per_episode(rollout: TensorDictBase) -> dict[str, torch.Tensor]:
     """Each env's first episode of ``rollout`` [E, T] as the numbers of :data:`SKILL_COLUMNS`, [E] each."""
     valid, last = first_episode(rollout)
-    rows = torch.arange(rollout.shape[0])
     nxt = rollout.get("next")
-    obj = nxt.get("object_state")[rows, last, :3] - rollout.get("object_state")[:, 0, :3]
-    eff = nxt.get("grip_pos")[rows, last] - rollout.get("grip_pos")[:, 0]
+    obj = at_end(rollout, "object_state", last)[:, :3] - rollout.get("object_state")[:, 0, :3]
+    eff = at_end(rollout, "grip_pos", last) - rollout.get("grip_pos")[:, 0]
     steps = valid.float().sum(-1)
 
     def fraction(key: str) -> torch.Tensor:
@@ -91,7 +93,7 @@ def per_episode(rollout: TensorDictBase) -> dict[str, torch.Tensor]:
     out = {"object_dx": obj[:, 0], "object_dy": obj[:, 1], "object_dz": obj[:, 2], "object_moved": obj.norm(dim=-1),
            "object_height_max": height, "contact": fraction("contact"), "grasp": fraction("grasp"),
            "effector_dx": eff[:, 0], "effector_dy": eff[:, 1], "effector_dz": eff[:, 2],
-           "effector_moved": eff.norm(dim=-1), "return": nxt.get("episode_reward").squeeze(-1)[rows, last]}
+           "effector_moved": eff.norm(dim=-1), "return": at_end(rollout, "episode_reward", last).squeeze(-1)}
     return {k: out[k].float() for k in SKILL_COLUMNS}
 
 
