@@ -50,6 +50,32 @@ def set_rng_state(state: dict[str, Any]) -> None:
     random.setstate(state["python"])
 
 
+def restore(module: torch.nn.Module, state: dict[str, Any], *, part: str, resume: str | os.PathLike) -> None:
+    """``module.load_state_dict(state)``, refusing in one line (:class:`ConfigError`, before anything
+    is loaded) a state that does not fit: keys missing or unexpected, or a tensor of another
+    shape. That is a checkpoint of another config (reward, algorithm, env) or of an older
+    empower-rl whose modules held other buffers; the checkpoint keeps its run's config
+    (``load(resume)["config"]``) to compare."""
+    expected = module.state_dict()
+    missing = [k for k in expected if k not in state]
+    unexpected = [k for k in state if k not in expected]
+    shapes = [k for k in expected if k in state and isinstance(state[k], torch.Tensor)
+              and tuple(state[k].shape) != tuple(expected[k].shape)]
+    if not (missing or unexpected or shapes):
+        module.load_state_dict(state)
+        return
+    what = []
+    if missing:
+        what.append(f"{len(missing)} missing ({missing[0]}{', ...' if len(missing) > 1 else ''})")
+    if unexpected:
+        what.append(f"{len(unexpected)} unexpected ({unexpected[0]}{', ...' if len(unexpected) > 1 else ''})")
+    if shapes:
+        k = shapes[0]
+        what.append(f"{len(shapes)} of another shape ({k}: {tuple(state[k].shape)}, this run {tuple(expected[k].shape)})")
+    raise ConfigError(f"resume={resume}: its {part} state does not fit this run's: keys {'; '.join(what)}. "
+                      "It was written by another config or another version of empower-rl; nothing was loaded")
+
+
 def nonfinite(state: Any, prefix: str = "") -> str | None:
     """The key path of the first floating-point tensor in ``state`` holding NaN or inf."""
     if isinstance(state, torch.Tensor):

@@ -171,8 +171,8 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     if added:
         print(f"{run_dir}: {added}", file=sys.stderr, flush=True)
     if state is not None:
-        algorithm.load_state_dict(state["algorithm"])
-        reward.load_state_dict(state["reward"])
+        checkpoint.restore(algorithm, state["algorithm"], part="algorithm", resume=resume)
+        checkpoint.restore(reward, state["reward"], part="reward", resume=resume)
         checkpoint.set_rng_state(state["rng"])
         if keeps_replay(cfg, algorithm):
             checkpoint.load_replay(resume, algorithm.buffer, frames=frames)

@@ -115,6 +115,42 @@ def test_non_finite_weights_are_never_written(tmp_path):
     assert not (tmp_path / "checkpoints" / "previous.pt").exists()  # the good one was not rotated away
 
 
+def test_a_state_that_does_not_fit_is_refused_in_one_line_before_anything_is_loaded(tmp_path):
+    net = torch.nn.Sequential(torch.nn.Linear(3, 2))
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    renamed = {"0.w": torch.zeros(2, 3), "0.bias": torch.zeros(2)}  # a module of an older version
+    with pytest.raises(ConfigError, match=r"^resume=old: its reward state does not fit this run's: keys "
+                       r"1 missing \(0.weight\); 1 unexpected \(0.w\)\. It was written by another config"):
+        checkpoint.restore(net, renamed, part="reward", resume="old")
+    wider = {"0.weight": torch.zeros(4, 3), "0.bias": torch.zeros(4)}  # another env's sizes
+    with pytest.raises(ConfigError, match=r"2 of another shape \(0.weight: \(4, 3\), this run \(2, 3\)\)"):
+        checkpoint.restore(net, wider, part="algorithm", resume="old")
+    assert all(torch.equal(before[k], v) for k, v in net.state_dict().items())  # nothing loaded
+    checkpoint.restore(net, {k: torch.ones_like(v) for k, v in before.items()}, part="reward", resume="ok")
+    assert all(torch.equal(v, torch.ones_like(v)) for v in net.state_dict().values())
+
+
+@pytest.mark.slow
+def test_resuming_a_checkpoint_of_an_older_module_layout_is_one_line_and_changes_nothing(tmp_path):
+    # another config is refused by its recorded run kind (config.check_resume); an older
+    # version's reward with other buffer names (same config) only by its state's keys
+    done = subprocess.run([sys.executable, "train.py", *TINY, "reward=icm", f"hydra.run.dir={tmp_path}"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    last = tmp_path / "checkpoints" / "last.pt"
+    state = torch.load(last, weights_only=False)
+    key = next(k for k in state["reward"] if k.endswith(".weight"))
+    state["reward"][key.replace(".weight", ".w")] = state["reward"].pop(key)
+    torch.save(state, last)
+    kept, rows = last.read_bytes(), steps(tmp_path, "loss/policy")
+    done = subprocess.run([sys.executable, "train.py", *TINY, "reward=icm", f"hydra.run.dir={tmp_path}",
+                           "collector.total_frames=300"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2
+    assert last_line(done.stderr).startswith(f"error: resume={tmp_path}: its reward state does not fit this run's: "
+                                             f"keys 1 missing ({key}); 1 unexpected (")
+    assert last.read_bytes() == kept and steps(tmp_path, "loss/policy") == rows
+
+
 @pytest.mark.slow
 def test_a_truncated_last_checkpoint_resumes_from_the_one_before(make_cfg, tmp_path):
     run(make_cfg(*TINY), run_dir=tmp_path)  # checkpoints at 100 (previous.pt) and 200 (last.pt)
