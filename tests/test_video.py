@@ -41,3 +41,21 @@ def test_video_bad_input_gets_one_line(tmp_path, args, message):
     lines = proc.stderr.strip().splitlines()
     assert lines[-1].startswith("error: ") and message in lines[-1], proc.stderr
     assert not out.parent.exists()
+
+
+@pytest.mark.slow
+def test_a_checkpoint_of_an_older_module_layout_is_one_line(make_cfg, tmp_path):
+    import torch
+
+    from empower_rl.analysis import video
+    from empower_rl.train import run
+
+    run(make_cfg(*TINY), run_dir=tmp_path)
+    last = tmp_path / "checkpoints" / "last.pt"
+    state = torch.load(last, weights_only=False)
+    key = next(k for k in state["algorithm"] if k.endswith(".weight"))
+    state["algorithm"][key + "_old"] = state["algorithm"].pop(key)
+    torch.save(state, last)
+    with pytest.raises(video.VideoError, match=r"its algorithm state does not fit this run's: keys 1 missing .*"
+                       r"analyse it with the code it was trained with"):
+        video.load_policy(tmp_path)

@@ -54,8 +54,8 @@ def load_run(run_dir: Path):
     state = checkpoint.load(run_dir)
     cfg = OmegaConf.create(state["config"])
     env_cfg, reward, algorithm = build_pieces(cfg)
-    algorithm.load_state_dict(state["algorithm"])
-    reward.load_state_dict(state["reward"])
+    checkpoint.restore(algorithm, state["algorithm"], part="algorithm", resume=run_dir)
+    checkpoint.restore(reward, state["reward"], part="reward", resume=run_dir)
     return cfg, env_cfg, reward, algorithm, int(state["frames"])
 
 

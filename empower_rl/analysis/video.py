@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import OmegaConf
 
+from empower_rl.errors import ConfigError
 from empower_rl.evaluate import render_episode, skill_count
 
 
@@ -46,7 +47,10 @@ def load_policy(run_dir: Path):
     state = checkpoint.load(run_dir)
     cfg = OmegaConf.create(state["config"])
     env_cfg, _, algorithm = build_pieces(cfg)
-    algorithm.load_state_dict(state["algorithm"])
+    try:  # a checkpoint of an older empower-rl: one line, not torch's key listing
+        checkpoint.restore(algorithm, state["algorithm"], part="algorithm", resume=run_dir)
+    except ConfigError as err:
+        raise VideoError(f"{err}; analyse it with the code it was trained with (a worktree of that commit)") from None
     algorithm.eval()
     return env_cfg, algorithm.policy, int(state["frames"])
 
