@@ -50,20 +50,17 @@ def set_rng_state(state: dict[str, Any]) -> None:
     random.setstate(state["python"])
 
 
-def restore(module: torch.nn.Module, state: dict[str, Any], *, part: str, resume: str | os.PathLike) -> None:
-    """``module.load_state_dict(state)``, refusing in one line (:class:`ConfigError`, before anything
-    is loaded) a state that does not fit: keys missing or unexpected, or a tensor of another
-    shape. That is a checkpoint of another config (reward, algorithm, env) or of an older
-    empower-rl whose modules held other buffers; the checkpoint keeps its run's config
-    (``load(resume)["config"]``) to compare."""
+def check_fits(module: torch.nn.Module, state: dict[str, Any], *, part: str, source: str) -> None:
+    """Refuse in one line (:class:`ConfigError`, ``source`` first: ``resume=<path>``, a run
+    directory) a state that ``module.load_state_dict`` would not take: keys missing or
+    unexpected, or a tensor of another shape. That is a checkpoint of another config (reward,
+    algorithm, env) or of an older empower-rl whose modules held other buffers; the checkpoint
+    keeps its run's config (``load(resume)["config"]``) to compare."""
     expected = module.state_dict()
     missing = [k for k in expected if k not in state]
     unexpected = [k for k in state if k not in expected]
     shapes = [k for k in expected if k in state and isinstance(state[k], torch.Tensor)
               and tuple(state[k].shape) != tuple(expected[k].shape)]
-    if not (missing or unexpected or shapes):
-        module.load_state_dict(state)
-        return
     what = []
     if missing:
         what.append(f"{len(missing)} missing ({missing[0]}{', ...' if len(missing) > 1 else ''})")
@@ -71,9 +68,17 @@ def restore(module: torch.nn.Module, state: dict[str, Any], *, part: str, resume
         what.append(f"{len(unexpected)} unexpected ({unexpected[0]}{', ...' if len(unexpected) > 1 else ''})")
     if shapes:
         k = shapes[0]
-        what.append(f"{len(shapes)} of another shape ({k}: {tuple(state[k].shape)}, this run {tuple(expected[k].shape)})")
-    raise ConfigError(f"resume={resume}: its {part} state does not fit this run's: keys {'; '.join(what)}. "
-                      "It was written by another config or another version of empower-rl; nothing was loaded")
+        what.append(f"{len(shapes)} of another shape ({k}: {tuple(state[k].shape)}, here {tuple(expected[k].shape)})")
+    if what:
+        raise ConfigError(f"{source}: the checkpoint's {part} state does not fit this code's {part}: keys "
+                          f"{'; '.join(what)}. It was written by another config or another version of "
+                          "empower-rl; nothing was loaded")
+
+
+def restore(module: torch.nn.Module, state: dict[str, Any], *, part: str, source: str) -> None:
+    """``module.load_state_dict(state)`` after :func:`check_fits`."""
+    check_fits(module, state, part=part, source=source)
+    module.load_state_dict(state)
 
 
 def nonfinite(state: Any, prefix: str = "") -> str | None:

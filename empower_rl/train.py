@@ -171,8 +171,10 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     if added:
         print(f"{run_dir}: {added}", file=sys.stderr, flush=True)
     if state is not None:
-        checkpoint.restore(algorithm, state["algorithm"], part="algorithm", resume=resume)
-        checkpoint.restore(reward, state["reward"], part="reward", resume=resume)
+        for module, part in ((algorithm, "algorithm"), (reward, "reward")):  # both fit, before either loads
+            checkpoint.check_fits(module, state[part], part=part, source=f"resume={resume}")
+        algorithm.load_state_dict(state["algorithm"])
+        reward.load_state_dict(state["reward"])
         checkpoint.set_rng_state(state["rng"])
         if keeps_replay(cfg, algorithm):
             checkpoint.load_replay(resume, algorithm.buffer, frames=frames)

@@ -5,13 +5,17 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
+from omegaconf import OmegaConf
 
 from empower_rl.analysis import cost
 
 from .conftest import ROOT
 from .test_plot import make_run
+
+LAYOUT = "60 envs x 2 workers, 100-frame batches"
 
 
 def cli(*args: str, timeout: int = 300) -> subprocess.CompletedProcess:
@@ -19,8 +23,20 @@ def cli(*args: str, timeout: int = 300) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=timeout)
 
 
-def test_makespan_puts_the_longest_jobs_first_on_the_slot_that_frees_first():
-    assert cost.makespan([2, 3, 2, 3, 2], 2) == 7  # 3 | 3, then 2 -> 5 | 3, 2 -> 5 | 5, 2 -> 7
+def rate_run(path: Path, rows: list[tuple[int, float]], *, reward: str = "icm", batch: int = 100,
+             warmup: int | None = None, envs: int = 60) -> Path:
+    """A run directory with logged batch rates and the collector (and warm-up) it ran with."""
+    make_run(path, {"perf/frames_per_s": rows}, reward=reward)
+    config = OmegaConf.load(path / ".hydra" / "config.yaml")
+    config.collector = {"num_envs": envs, "num_workers": 2, "frames_per_batch": batch}
+    config.algorithm = {} if warmup is None else {"warmup_frames": warmup}
+    OmegaConf.save(config, path / ".hydra" / "config.yaml")
+    return path
+
+
+def test_makespan_starts_jobs_in_launch_order_on_the_slot_that_frees_first():
+    assert cost.makespan([2, 3, 2, 3, 2], 2) == 6  # 2 | 3, 2 -> 4 | 3, 3 -> 4 | 6, 2 -> 6 | 6
+    assert cost.makespan([1, 1, 4], 2) == 5  # a Slurm array starts the long job last
     assert cost.makespan([2, 3, 2, 3, 2], 64) == 3
     assert cost.makespan([1.5] * 4, 1) == 6
     assert cost.makespan([], 8) == 0
@@ -30,6 +46,7 @@ def test_jobs_of_a_figure_are_its_sweep_with_the_overrides():
     jobs = cost.experiment_jobs("fig4_offpolicy", ["seed=range(2)", "collector.total_frames=90000"])
     assert [j.kind for j in jobs] == ["fetch_sphere/ppo/empowerment_icm"] * 2 + ["fetch_sphere/sac/empowerment_icm"] * 2
     assert {j.frames for j in jobs} == {90000} and {j.batch for j in jobs} == {3000}
+    assert jobs[0].layout == "60 envs x 2 workers, 3,000-frame batches"
     assert [j.warmup for j in jobs] == [0, 0, 10000, 10000]  # SAC's warmup_frames
     assert "algorithm=sac" in jobs[2].overrides and "seed=1" in jobs[3].overrides
     # the paper's budget and seeds when nothing is overridden; HER through its method
@@ -38,45 +55,55 @@ def test_jobs_of_a_figure_are_its_sweep_with_the_overrides():
     assert {j.kind for j in her} == {"fetch_pick_place/ppo/empowerment_icm", "fetch_pick_place/ddpg_her/none"}
 
 
-def test_rate_of_runs_is_their_frames_over_their_batch_seconds(tmp_path):
-    # run a: 3 batches of 100 frames at 100, 50, 100 frames/s = 300 frames in 4 s;
-    # run b (same kind): 2 batches at 200 frames/s = 200 frames in 1 s; pooled: 500 / 5 s
-    make_run(tmp_path / "a", {"perf/frames_per_s": [(100, 100.0), (200, 50.0), (300, 100.0)]})
-    make_run(tmp_path / "b", {"perf/frames_per_s": [(100, 200.0), (200, 200.0)]})
-    make_run(tmp_path / "c", {"perf/frames_per_s": [(3000, 10.0), (6000, 30.0)]}, reward="none")  # 6000 / 400 s
+def test_rate_of_runs_is_their_frames_over_their_batch_seconds_past_the_first_batch(tmp_path):
+    # run a: batches at 100, 50, 100 frames/s; the first is start-up: 200 frames in 2 + 1 s
+    rate_run(tmp_path / "a", [(100, 999.0), (200, 50.0), (300, 100.0)])
+    # run b, same kind and layout: 200 frames/s past its first batch: 200 frames in 1 s
+    rate_run(tmp_path / "b", [(100, 1.0), (200, 200.0), (300, 200.0)])
+    # run c, an off-policy start: the batches up to its 300 warm-up frames are not counted
+    rate_run(tmp_path / "c", [(100, 900.0), (200, 900.0), (300, 900.0), (400, 10.0), (500, 30.0)],
+             reward="none", warmup=300)
+    # run d: another collector layout is another rate; run e: a resumed run's single row past its
+    # first batch weighs one batch, not the frames before it
+    rate_run(tmp_path / "d", [(200, 1.0), (400, 1.0), (600, 1.0)], envs=4, batch=200)
+    rate_run(tmp_path / "e", [(1_000_000, 100.0)])
     rates = cost.run_rates([tmp_path])
-    assert rates["fetch_box/ppo/icm"].fps == pytest.approx(100.0)
-    assert rates["fetch_box/ppo/icm"].source == "2 runs, 5 batches"
-    assert rates["fetch_box/ppo/none"].fps == pytest.approx(15.0)
-    # skip drops the early batches (a warm-up): run a from 200 on is 200 frames in 3 s
-    assert cost.run_rates([tmp_path / "a"], skip=100)["fetch_box/ppo/icm"].fps == pytest.approx(200 / 3)
+    icm = rates[("fetch_box/ppo/icm", LAYOUT)]
+    assert icm.fps == pytest.approx(500 / 5) and icm.source == "3 runs, 5 batches"
+    assert rates[("fetch_box/ppo/none", LAYOUT)].fps == pytest.approx(200 / (10 + 10 / 3))
+    assert rates[("fetch_box/ppo/icm", "4 envs x 2 workers, 200-frame batches")].fps == pytest.approx(1.0)
+    assert len(rates) == 3
 
 
-def test_a_gap_in_the_log_is_not_counted_as_frames(tmp_path):
-    # a resume from an older checkpoint leaves 200-600 unlogged: 3 batches of 100, not 500 frames
-    make_run(tmp_path / "a", {"perf/frames_per_s": [(100, 100.0), (200, 100.0), (700, 100.0)]})
-    rate = cost.run_rates([tmp_path])["fetch_box/ppo/icm"]
-    assert rate.fps == pytest.approx(100.0) and rate.source == "1 runs, 3 batches"
+def test_a_run_without_a_recorded_config_is_not_counted(tmp_path):
+    make_run(tmp_path / "bare", {"perf/frames_per_s": [(100, 10.0), (200, 10.0)]})  # no collector in its config
+    assert cost.run_rates([tmp_path]) == {}
 
 
 def test_a_given_rate_wins_over_runs_and_a_later_pattern_over_an_earlier_one():
-    measured = {"fetch_box/ppo/icm": cost.Rate(100.0, "runs")}
+    job = cost.Job("fetch_box/ppo/icm", LAYOUT, 1000, [], 100)
+    other = cost.Job("fetch_box/ppo/none", LAYOUT, 1000, [], 100)
+    measured = {("fetch_box/ppo/icm", LAYOUT): cost.Rate(100.0, "runs")}
     given = cost.parse_rates(["fetch_box/ppo/*=500", "*/icm=700"])
-    assert cost.rate_of("fetch_box/ppo/icm", measured, given).fps == 700
-    assert cost.rate_of("fetch_box/ppo/none", measured, given).fps == 500
-    assert cost.rate_of("fetch_box/ppo/icm", measured, []).fps == 100
-    assert cost.rate_of("pr2_box/ppo/none", measured, given) is None
+    assert cost.rate_of(job, measured, given).fps == 700
+    assert cost.rate_of(other, measured, given).fps == 500
+    assert cost.rate_of(job, measured, []).fps == 100
+    assert cost.rate_of(cost.Job("fetch_box/ppo/icm", "4 envs x 1 worker, 40-frame batches", 1000, [], 40),
+                        measured, []) is None
+    assert cost.rate_of(cost.Job("pr2_box/ppo/none", LAYOUT, 1000, [], 100), measured, given) is None
 
 
 def test_table_has_the_hand_computed_hours(tmp_path):
-    # 2 seeds x (PPO at 1,000 frames/s, SAC at 100) x 360,000 frames: PPO jobs 0.1 h, SAC 1 h;
-    # 2.2 job-hours, 4.4 core-hours at 2 cores, 1 h on 64 slots, SAC 1 attempt of 240 min
+    # 2 seeds x (PPO at 1,000 frames/s, SAC at 100) x 360,000 frames, launched PPO first: PPO jobs
+    # 0.1 h, SAC 1 h; 2.2 job-hours, 4.4 core-hours at 2 cores; 64 slots: 1 h; 1 slot: 2.2 h;
+    # SAC: 1 attempt of 240 min less the 2-min signal delay
     done = cli("--experiments", "fig4_offpolicy", "--rate", "*/ppo/*=1000", "--rate", "*/sac/*=100",
                "--out", str(tmp_path / "cost.md"), "--", "seed=range(2)", "collector.total_frames=360000")
     assert done.returncode == 0, done.stderr
     text = (tmp_path / "cost.md").read_text()
     assert "| fig4_offpolicy | 4 | 360,000 | 1,440,000 | 2.2 | 4.4 | 2.2 | 1.0 | 1 |" in text
-    assert "| fetch_sphere/sac/empowerment_icm | 100 | --rate */sac/* |" in text
+    assert "Slurm attempts per job (238 min)" in text
+    assert "| fetch_sphere/sac/empowerment_icm | 60 envs x 2 workers, 3,000-frame batches | 100 | --rate */sac/* |" in text
     # two figures: a total row; a kind with no rate is a ? and is named on stderr
     done = cli("--experiments", "fig4_offpolicy,fig3d_pr2", "--rate", "*/ppo/*=1000", "--parallel", "1",
                "--", "seed=range(2)", "collector.total_frames=360000")
@@ -84,30 +111,40 @@ def test_table_has_the_hand_computed_hours(tmp_path):
     assert "| fig3d_pr2 | 6 | 360,000 | 2,160,000 | 36 min | 1.2 | 36 min | 36 min | 1 |" in done.stdout
     assert "| fig4_offpolicy | 4 | 360,000 | 1,440,000 | ? |" in done.stdout
     assert "| **all** | 10 |  | 3,600,000 | ? |" in done.stdout
-    assert "no rate for fetch_sphere/sac/empowerment_icm: pass --rate" in done.stderr
+    assert "no rate for fetch_sphere/sac/empowerment_icm (60 envs x 2 workers, 3,000-frame batches): pass" in done.stderr
+    # a long job needs several attempts: 5M frames at 100 frames/s is 13.9 h, 238 min an attempt
+    done = cli("--experiments", "fig4_offpolicy", "--rate", "*=100", "--", "seed=0", "algorithm=sac")
+    assert "| fig4_offpolicy | 1 | 5,000,000 | 5,000,000 | 13.9 | 27.8 | 13.9 | 13.9 | 4 |" in done.stdout, done.stdout
+
+
+def hours_of(cell: str) -> float:
+    cell = cell.strip()
+    return float(cell.split()[0]) / 60 if cell.endswith("min") else float(cell.replace(",", ""))
 
 
 @pytest.mark.slow
 def test_measure_trains_one_job_of_a_kind_and_prices_it_at_its_rate():
-    done = cli("--experiments", "fig3d_pr2", "--measure", "80", "--", "reward=icm", "seed=0",
+    # 60 frames asked on 40-frame batches: rounded up to 80 timed, after the first batch
+    done = cli("--experiments", "fig3d_pr2", "--measure", "60", "--", "reward=icm", "seed=0",
                "collector.total_frames=1000000", "collector.num_envs=4", "collector.num_workers=1",
                "collector.frames_per_batch=40")
     assert done.returncode == 0, done.stderr
-    assert "measuring pr2_box/ppo/icm: 120 frames (40 not counted)" in done.stderr
-    row = next(line for line in done.stdout.splitlines() if line.startswith("| pr2_box/ppo/icm |"))
-    fps = float(row.split("|")[2].replace(",", ""))
-    assert fps > 0 and "measured here, 80 frames" in row
-    hours = 1_000_000 / fps / 3600
-    assert f"| fig3d_pr2 | 1 | 1,000,000 | 1,000,000 | {cost.hours_text(hours)} |" in done.stdout
+    assert "measuring pr2_box/ppo/icm: 120 frames (40 not timed)" in done.stderr
+    row = next(line for line in done.stdout.splitlines() if line.startswith("| pr2_box/ppo/icm |")).split("|")
+    assert row[2].strip() == "4 envs x 1 worker, 40-frame batches" and row[4].strip() == "measured here, 80 frames"
+    fps = float(row[3].replace(",", ""))
+    figure = next(line for line in done.stdout.splitlines() if line.startswith("| fig3d_pr2 |")).split("|")
+    assert fps > 0 and hours_of(figure[5]) == pytest.approx(1_000_000 / fps / 3600, rel=0.01, abs=0.05)  # as printed
 
 
 @pytest.mark.parametrize("args, message", [
     (["--rate", "fetch_box/ppo/icm"], "--rate fetch_box/ppo/icm: expected KIND_PATTERN=FRAMES_PER_S"),
     (["--rate", "*=-3"], "--rate *=-3: expected KIND_PATTERN=FRAMES_PER_S"),
-    (["--experiments", "fig9"], "experiment=fig9"),
+    (["--experiments", "fig9"], "--experiments fig9: no such experiment; choose from fig3a_box"),
     (["--runs", "/nonexistent/runs"], "--runs /nonexistent/runs: no such directory"),
     (["--measure", "0"], "--measure 0: expected a positive number of frames"),
-    (["--parallel", "0"], "expected positive integers"),
+    (["--parallel", "0"], "--parallel 0: expected a positive integer"),
+    (["--cores-per-job", "-1"], "--cores-per-job -1: expected a positive integer"),
     (["--", "collector.total_frames=100"], "collector.total_frames=100: must be at least collector.frames_per_batch=3000"),
     (["--", "rewardd=icm"], "rewardd: no such setting"),
 ])
@@ -119,5 +156,7 @@ def test_bad_input_gets_one_line(tmp_path, args, message):
 
 
 def test_runs_dir_with_no_runs_is_one_line(tmp_path):
-    done = cli("--runs", str(tmp_path))
-    assert done.returncode == 2 and f"--runs {tmp_path}: no runs in it" in done.stderr
+    (tmp_path / "empty").mkdir()
+    done = cli("--runs", str(tmp_path / "empty"), "--out", str(tmp_path / "cost.md"))
+    assert done.returncode == 2 and f"--runs {tmp_path / 'empty'}: no runs in it" in done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and not (tmp_path / "cost.md").exists()

@@ -119,14 +119,14 @@ def test_a_state_that_does_not_fit_is_refused_in_one_line_before_anything_is_loa
     net = torch.nn.Sequential(torch.nn.Linear(3, 2))
     before = {k: v.clone() for k, v in net.state_dict().items()}
     renamed = {"0.w": torch.zeros(2, 3), "0.bias": torch.zeros(2)}  # a module of an older version
-    with pytest.raises(ConfigError, match=r"^resume=old: its reward state does not fit this run's: keys "
-                       r"1 missing \(0.weight\); 1 unexpected \(0.w\)\. It was written by another config"):
-        checkpoint.restore(net, renamed, part="reward", resume="old")
+    with pytest.raises(ConfigError, match=r"^resume=old: the checkpoint's reward state does not fit this code's reward: "
+                       r"keys 1 missing \(0.weight\); 1 unexpected \(0.w\)\. It was written by another config"):
+        checkpoint.restore(net, renamed, part="reward", source="resume=old")
     wider = {"0.weight": torch.zeros(4, 3), "0.bias": torch.zeros(4)}  # another env's sizes
-    with pytest.raises(ConfigError, match=r"2 of another shape \(0.weight: \(4, 3\), this run \(2, 3\)\)"):
-        checkpoint.restore(net, wider, part="algorithm", resume="old")
+    with pytest.raises(ConfigError, match=r"2 of another shape \(0.weight: \(4, 3\), here \(2, 3\)\)"):
+        checkpoint.restore(net, wider, part="algorithm", source="resume=old")
     assert all(torch.equal(before[k], v) for k, v in net.state_dict().items())  # nothing loaded
-    checkpoint.restore(net, {k: torch.ones_like(v) for k, v in before.items()}, part="reward", resume="ok")
+    checkpoint.restore(net, {k: torch.ones_like(v) for k, v in before.items()}, part="reward", source="ok")
     assert all(torch.equal(v, torch.ones_like(v)) for v in net.state_dict().values())
 
 
@@ -146,8 +146,8 @@ def test_resuming_a_checkpoint_of_an_older_module_layout_is_one_line_and_changes
     done = subprocess.run([sys.executable, "train.py", *TINY, "reward=icm", f"hydra.run.dir={tmp_path}",
                            "collector.total_frames=300"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert done.returncode == 2
-    assert last_line(done.stderr).startswith(f"error: resume={tmp_path}: its reward state does not fit this run's: "
-                                             f"keys 1 missing ({key}); 1 unexpected (")
+    assert last_line(done.stderr).startswith(f"error: resume={tmp_path}: the checkpoint's reward state does not fit "
+                                             f"this code's reward: keys 1 missing ({key}); 1 unexpected (")
     assert last.read_bytes() == kept and steps(tmp_path, "loss/policy") == rows
 
 

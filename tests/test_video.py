@@ -56,6 +56,6 @@ def test_a_checkpoint_of_an_older_module_layout_is_one_line(make_cfg, tmp_path):
     key = next(k for k in state["algorithm"] if k.endswith(".weight"))
     state["algorithm"][key + "_old"] = state["algorithm"].pop(key)
     torch.save(state, last)
-    with pytest.raises(video.VideoError, match=r"its algorithm state does not fit this run's: keys 1 missing .*"
+    with pytest.raises(video.VideoError, match=r"the checkpoint's algorithm state does not fit this code's algorithm: keys 1 missing .*"
                        r"analyse it with the code it was trained with"):
         video.load_policy(tmp_path)

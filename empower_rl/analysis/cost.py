@@ -7,22 +7,29 @@
 composes each experiment's sweep as ``python train.py -m experiment=<name> <overrides>``
 would (:func:`empower_rl.config.sweep_jobs`: its methods, seeds and frame budget, with the
 overrides after ``--`` applied to every job), names each job's kind ``<env>/<algorithm>/<reward>``
-(``fetch_box/ppo/empowerment_icm``) and prices it at that kind's training rate:
+(``fetch_box/ppo/empowerment_icm``) and prices it at the training rate of that kind on the
+job's collector layout (envs, workers, frames per batch):
 
-- from ``--runs``: run directories (or sweeps of them) whose kind matches, the rate being their
-  logged frames over their logged batch seconds (``perf/frames_per_s``, evaluation excluded), all
-  batches of all such runs pooled: the rate those runs had on the machine that ran them, under
-  whatever else it was running;
+- from ``--runs``: run directories (or sweeps of them) of that kind and layout, the rate being
+  their logged frames over their logged batch seconds (``perf/frames_per_s``), all batches of
+  all such runs pooled, each run's first batch and off-policy warm-up left out: the rate those
+  runs had on the machine that ran them, under whatever else it was running;
+- from ``--measure FRAMES``: one job of each kind still without a rate, trained here for its
+  first batch and warm-up (not timed) and then ``FRAMES`` more, rounded up to whole batches;
 - from ``--rate PATTERN=FPS`` (a shell pattern over kinds, ``'fetch_box/ppo/*=1280'``), which wins
-  over runs; later patterns win over earlier ones.
+  over both; later patterns win over earlier ones.
 
-A job is priced as running alone on ``--cores-per-job`` cores (the cores its rate was measured
+The hours are training hours: collecting and updating, as ``perf/frames_per_s`` times them.
+Evaluation, checkpoints, start-up and requeues come on top, so every figure is a lower bound. A
+job is priced as running alone on ``--cores-per-job`` cores (the cores its rate was measured
 on; default: ``cpus_per_task`` of ``conf/hydra/launcher/slurm.yaml``). The table gives per
 figure: jobs, frames, job-hours (the sum of the jobs' hours), core-hours, the wall time of one
 job after another on one such machine, and the wall time on a cluster running ``--parallel``
-jobs at once (default: the Slurm launcher's ``array_parallelism``; longest jobs first), with
-the Slurm attempts each job needs at the launcher's ``timeout_min`` (a job resumes from its
-checkpoint in each). A kind with no rate is a ``?`` and is named on stderr.
+jobs at once (default: the Slurm launcher's ``array_parallelism``). Jobs start in launch order
+as slots free, as a Slurm array's do; the "all" row submits the figures one after another into
+one pool of that many slots. The last column is the Slurm attempts each job needs at the
+launcher's ``timeout_min``, less its ``signal_delay_s``; a job resumes from its checkpoint in
+each. A kind with no rate is a ``?`` and is named on stderr.
 """
 
 from __future__ import annotations
@@ -60,9 +67,10 @@ class CostError(ValueError):
 @dataclass
 class Job:
     kind: str  # <env>/<algorithm>/<reward>
+    layout: str  # "60 envs x 2 workers, 3,000-frame batches": the collector a rate holds for
     frames: int
     overrides: list[str]  # train.py's command line for this job
-    batch: int = 0  # frames per batch
+    batch: int  # frames per batch
     warmup: int = 0  # frames an off-policy learner collects before its first update
 
 
@@ -76,12 +84,21 @@ def kind(choices: dict) -> str:
     return "/".join(str(choices.get(g)) for g in ("env", "algorithm", "reward"))
 
 
+def layout(collector) -> str:
+    return (f"{plural(int(collector.num_envs), 'env')} x {plural(int(collector.num_workers), 'worker')}, "
+            f"{int(collector.frames_per_batch):,}-frame batches")
+
+
+def plural(n: int, word: str) -> str:
+    return f"{n:,} {word}{'' if n == 1 else 's'}"
+
+
 def experiment_jobs(experiment: str, overrides: Sequence[str] = ()) -> list[Job]:
     """The jobs of ``python train.py -m experiment=<experiment> <overrides>``, with their kind and
     frame budget."""
     names = group_options("experiment")
     if experiment not in names:
-        raise CostError(f"experiment={experiment}: no such experiment; choose one of {', '.join(names)}")
+        raise CostError(f"--experiments {experiment}: no such experiment; choose from {', '.join(names)}")
     line = [f"experiment={experiment}", *overrides]
     try:
         configs, lines = sweep_jobs(line), sweep_overrides(line)
@@ -94,17 +111,18 @@ def experiment_jobs(experiment: str, overrides: Sequence[str] = ()) -> list[Job]
     if not configs:
         raise CostError(f"experiment={experiment}: its sweeper is not Hydra's basic sweeper; "
                         "the cost tool lists the jobs of basic-sweeper experiments only")
-    return [Job(kind(job.hydra.runtime.choices), int(job.collector.total_frames), list(line),
+    return [Job(kind(job.hydra.runtime.choices), layout(job.collector), int(job.collector.total_frames), list(line),
                 int(job.collector.frames_per_batch), int(job.algorithm.get("warmup_frames") or 0))
             for job, line in zip(configs, lines)]
 
 
-def run_rates(paths: Sequence[Path], *, skip: int = 0) -> dict[str, Rate]:
-    """Each kind's training rate over the runs at or below ``paths``: frames over batch seconds,
-    the batches logged at or before frame ``skip`` left out."""
-    frames: dict[str, float] = defaultdict(float)
-    seconds: dict[str, float] = defaultdict(float)
-    counts: dict[str, list[int]] = defaultdict(lambda: [0, 0])
+def run_rates(paths: Sequence[Path]) -> dict[tuple[str, str], Rate]:
+    """Each (kind, layout)'s training rate over the runs at or below ``paths``: frames over batch
+    seconds, each run's first batch (start-up) and warm-up frames (an off-policy learner's
+    update-free start) left out. Runs without a recorded config (no ``.hydra``) are skipped."""
+    frames: dict[tuple[str, str], float] = defaultdict(float)
+    seconds: dict[tuple[str, str], float] = defaultdict(float)
+    counts: dict[tuple[str, str], list[int]] = defaultdict(lambda: [0, 0])
     for path in paths:
         if not Path(path).is_dir():
             raise CostError(f"--runs {path}: no such directory")
@@ -113,39 +131,43 @@ def run_rates(paths: Sequence[Path], *, skip: int = 0) -> dict[str, Rate]:
             raise CostError(f"--runs {path}: no runs in it (a run directory holds csv/scalars/)")
         for run_dir in found:
             run = Run.load(run_dir)
-            rows = dict(scalars(run_dir, RATE))  # a frame logged twice (a resumed run) counts once
-            steps = [s for s, v in sorted(rows.items()) if v > 0 and s > skip]
-            if not steps or not run.choices:
+            collector = OmegaConf.select(run.config, "collector")
+            if not run.choices or collector is None:
                 continue
-            k = kind(run.choices)
-            # one row per batch, every batch of a run the same size: the smallest gap between rows
-            # (a gap over it is a stretch that was not logged: a resume from an older checkpoint)
-            batch = min((b - a for a, b in zip(steps, steps[1:])), default=steps[0])
-            frames[k] += batch * len(steps)
-            seconds[k] += sum(batch / rows[s] for s in steps)
-            counts[k][0] += 1
-            counts[k][1] += len(steps)
-    return {k: Rate(frames[k] / seconds[k], f"{counts[k][0]} runs, {counts[k][1]:,} batches")
-            for k in frames if seconds[k] > 0}
+            batch = int(collector.frames_per_batch)  # every batch of a run is this size
+            skip = max(batch, int(OmegaConf.select(run.config, "algorithm.warmup_frames") or 0))
+            rows = dict(scalars(run_dir, RATE))  # a frame logged twice (a resumed run) counts once
+            steps = [step for step, fps in sorted(rows.items()) if fps > 0 and step > skip]
+            if not steps:
+                continue
+            key = (kind(run.choices), layout(collector))
+            frames[key] += batch * len(steps)
+            seconds[key] += sum(batch / rows[step] for step in steps)
+            counts[key][0] += 1
+            counts[key][1] += len(steps)
+    return {key: Rate(frames[key] / seconds[key], f"{plural(counts[key][0], 'run')}, {counts[key][1]:,} batches")
+            for key in frames}
 
 
 def measure(job: Job, frames: int, root: Path) -> Rate:
-    """Train ``job`` for ``frames`` frames past its first batch and its warm-up (a subprocess of
-    ``train.py``: CSV logger, no evaluation, no checkpoint) and take the rate of those frames."""
+    """Train ``job`` here (a subprocess of ``train.py``: CSV logger, no evaluation, no periodic
+    checkpoint) for its first batch and warm-up, which are not timed, and ``frames`` more, both
+    rounded up to whole batches; its rate is that of the timed frames (:func:`run_rates`)."""
     run_dir = root / job.kind.replace("/", "-")
-    skip = max(job.batch, job.warmup)
-    cmd = [sys.executable, str(CONF_DIR.parent / "train.py"), *job.overrides, f"collector.total_frames={skip + frames}",
+    skip = -(-max(job.batch, job.warmup) // job.batch) * job.batch
+    timed = -(-frames // job.batch) * job.batch
+    cmd = [sys.executable, str(CONF_DIR.parent / "train.py"), *job.overrides, f"collector.total_frames={skip + timed}",
            f"hydra.run.dir={run_dir}", "logger=csv", "progress=false", "evaluation.every_frames=null",
            "checkpoint_every_frames=null", "resume=null"]
-    print(f"measuring {job.kind}: {skip + frames:,} frames ({skip:,} not counted)", file=sys.stderr, flush=True)
+    print(f"measuring {job.kind}: {skip + timed:,} frames ({skip:,} not timed)", file=sys.stderr, flush=True)
     done = subprocess.run(cmd, cwd=CONF_DIR.parent, capture_output=True, text=True)
     if done.returncode != 0:
         tail = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
         raise CostError(f"measuring {job.kind} failed: {tail}")
-    rate = run_rates([run_dir], skip=skip).get(job.kind)
+    rate = run_rates([run_dir]).get((job.kind, job.layout))
     if rate is None:
-        raise CostError(f"measuring {job.kind}: the run logged no {RATE} past frame {skip:,}; give --measure more frames")
-    return Rate(rate.fps, f"measured here, {frames:,} frames")
+        raise CostError(f"measuring {job.kind}: the run logged no {RATE} past frame {skip:,}")
+    return Rate(rate.fps, f"measured here, {timed:,} frames")
 
 
 def parse_rates(items: Sequence[str]) -> list[tuple[str, Rate]]:
@@ -163,22 +185,21 @@ def parse_rates(items: Sequence[str]) -> list[tuple[str, Rate]]:
     return out
 
 
-def rate_of(k: str, measured: dict[str, Rate], given: Sequence[tuple[str, Rate]]) -> Rate | None:
-    rate = measured.get(k)
+def rate_of(job: Job, measured: dict[tuple[str, str], Rate], given: Sequence[tuple[str, Rate]]) -> Rate | None:
+    rate = measured.get((job.kind, job.layout))
     for pattern, r in given:
-        if fnmatch.fnmatchcase(k, pattern):
+        if fnmatch.fnmatchcase(job.kind, pattern):
             rate = r
     return rate
 
 
 def makespan(hours: Sequence[float], parallel: int) -> float:
-    """Wall hours of ``hours``-long jobs on ``parallel`` slots, longest first, each to the slot
-    that frees first."""
+    """Wall hours of jobs ``hours`` long on ``parallel`` slots, each starting in launch order on
+    the slot that frees first (a Slurm array under ``array_parallelism``)."""
     slots = [0.0] * min(parallel, len(hours))
     if not slots:
         return 0.0
-    heapq.heapify(slots)
-    for h in sorted(hours, reverse=True):
+    for h in hours:
         heapq.heapreplace(slots, slots[0] + h)
     return max(slots)
 
@@ -196,42 +217,36 @@ def span(values: Sequence[int]) -> str:
     return str(values[0]) if values[0] == values[-1] else f"{values[0]}-{values[-1]}"
 
 
-def cost_table(figures: dict[str, list[Job]], rates: dict[str, Rate | None], *, cores: int, parallel: int,
-               timeout_min: float) -> str:
+def cost_table(figures: dict[str, list[Job]], rates: dict[tuple[str, str], Rate | None], *, cores: int, parallel: int,
+               attempt_min: float) -> str:
     lines = [f"| figure | jobs | frames per job | frames | job-hours | core-hours ({cores} per job) | "
-             f"wall, one job at a time | wall, {parallel} at once | Slurm attempts per job ({timeout_min:g} min) |",
+             f"wall, one job at a time | wall, {parallel} at once | Slurm attempts per job ({attempt_min:g} min) |",
              "|---|---|---|---|---|---|---|---|---|"]
-    totals = {"jobs": 0, "frames": 0, "hours": 0.0, "known": True, "all": []}
+    every: list[float | None] = []
     for name, jobs in figures.items():
-        hours = [j.frames / rates[j.kind].fps / 3600 if rates.get(j.kind) else None for j in jobs]
-        known = all(h is not None for h in hours)
+        hours = [j.frames / r.fps / 3600 if (r := rates.get((j.kind, j.layout))) else None for j in jobs]
+        every += hours
+        known = None not in hours
         total = sum(hours) if known else None
-        per_job = sorted({j.frames for j in jobs})
-        attempts = sorted({math.ceil(h * 60 / timeout_min) for h in hours}) if known else []
+        attempts = sorted({math.ceil(h * 60 / attempt_min) for h in hours}) if known else []
         lines.append("| " + " | ".join([
-            name, str(len(jobs)), ", ".join(f"{f:,}" for f in per_job), f"{sum(j.frames for j in jobs):,}",
-            hours_text(total), hours_text(total * cores if known else None), hours_text(total),
-            hours_text(makespan(hours, parallel) if known else None),
-            span(attempts)]) + " |")
-        totals["jobs"] += len(jobs)
-        totals["frames"] += sum(j.frames for j in jobs)
-        totals["known"] &= known
-        if known:
-            totals["hours"] += total
-            totals["all"] += hours
+            name, str(len(jobs)), ", ".join(f"{f:,}" for f in sorted({j.frames for j in jobs})),
+            f"{sum(j.frames for j in jobs):,}", hours_text(total), hours_text(total * cores if known else None),
+            hours_text(total), hours_text(makespan(hours, parallel) if known else None), span(attempts)]) + " |")
     if len(figures) > 1:
-        t = totals["hours"] if totals["known"] else None
+        known = None not in every
+        total = sum(every) if known else None
         lines.append("| **all** | " + " | ".join([
-            str(totals["jobs"]), "", f"{totals['frames']:,}", hours_text(t), hours_text(t * cores if t else None),
-            hours_text(t), hours_text(makespan(totals["all"], parallel) if t else None), ""]) + " |")
+            str(len(every)), "", f"{sum(j.frames for jobs in figures.values() for j in jobs):,}", hours_text(total),
+            hours_text(total * cores if known else None), hours_text(total),
+            hours_text(makespan(every, parallel) if known else None), ""]) + " |")
     return "\n".join(lines)
 
 
-def rate_table(kinds: Sequence[str], rates: dict[str, Rate | None]) -> str:
-    lines = ["| kind (env/algorithm/reward) | frames/s | from |", "|---|---|---|"]
-    for k in kinds:
-        r = rates.get(k)
-        lines.append(f"| {k} | {r.fps:,.0f} | {r.source} |" if r else f"| {k} | ? | no run, no --rate |")
+def rate_table(rates: dict[tuple[str, str], Rate | None]) -> str:
+    lines = ["| kind (env/algorithm/reward) | collector | frames/s | from |", "|---|---|---|---|"]
+    for (k, lay), r in rates.items():
+        lines.append(f"| {k} | {lay} | {r.fps:,.0f} | {r.source} |" if r else f"| {k} | {lay} | ? | no run, no --rate |")
     return "\n".join(lines)
 
 
@@ -247,16 +262,17 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--parallel", type=int, default=int(slurm.array_parallelism),
                         help="jobs running at once on the cluster (default: the Slurm launcher's array_parallelism)")
     parser.add_argument("--measure", type=int, metavar="FRAMES",
-                        help="train one job of each kind with no rate for this many frames here (past its first "
-                        "batch and warm-up) and price it at that rate")
+                        help="train one job of each kind with no rate here for this many frames (past its first "
+                        "batch and warm-up, whole batches) and price it at that rate")
     parser.add_argument("--out", type=Path, help="write the Markdown tables here (else they are printed)")
     argv = list(sys.argv[1:] if argv is None else argv)
     cut = argv.index("--") if "--" in argv else len(argv)
     args = parser.parse_args(argv[:cut])
     overrides = argv[cut + 1:]
     try:
-        if args.cores_per_job < 1 or args.parallel < 1:
-            raise CostError(f"--cores-per-job {args.cores_per_job} --parallel {args.parallel}: expected positive integers")
+        for flag, value in (("--cores-per-job", args.cores_per_job), ("--parallel", args.parallel)):
+            if value < 1:
+                raise CostError(f"{flag} {value}: expected a positive integer")
         given = parse_rates(args.rate)
         measured = run_rates(args.runs)
         names = [e.strip() for e in args.experiments.split(",") if e.strip()]
@@ -265,28 +281,30 @@ def main(argv: Sequence[str] | None = None) -> None:
         if args.measure is not None and args.measure < 1:
             raise CostError(f"--measure {args.measure}: expected a positive number of frames")
         figures = {name: experiment_jobs(name, overrides) for name in names}
-        kinds = {j.kind: j for jobs in figures.values() for j in jobs}  # the first job of each kind
-        rates = {k: rate_of(k, measured, given) for k in kinds}
+        kinds: dict[tuple[str, str], Job] = {}
+        for job in (j for jobs in figures.values() for j in jobs):
+            kinds.setdefault((job.kind, job.layout), job)  # the first job of each kind and layout
+        rates = {key: rate_of(job, measured, given) for key, job in kinds.items()}
         if args.measure:
             with tempfile.TemporaryDirectory(prefix="empower-rl-cost-") as root:
-                for k, job in kinds.items():
-                    if rates[k] is None:
-                        rates[k] = measure(job, args.measure, Path(root))
+                for key, job in kinds.items():
+                    if rates[key] is None:
+                        rates[key] = measure(job, args.measure, Path(root))
     except CostError as err:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
-    text = (cost_table(figures, rates, cores=args.cores_per_job, parallel=args.parallel,
-                       timeout_min=float(slurm.timeout_min))
-            + "\n\nRates:\n\n" + rate_table(list(kinds), rates) + "\n")
+    attempt_min = float(slurm.timeout_min) - float(slurm.signal_delay_s) / 60  # the run stops at the signal
+    text = (cost_table(figures, rates, cores=args.cores_per_job, parallel=args.parallel, attempt_min=attempt_min)
+            + "\n\nRates (training frames per second):\n\n" + rate_table(rates) + "\n")
     if args.out is not None:
         args.out.write_text(text)
         print(f"wrote {args.out}")
     else:
         print(text)
-    missing = [k for k in kinds if rates[k] is None]
+    missing = [f"{k} ({lay})" for (k, lay), r in rates.items() if r is None]
     if missing:
-        print(f"no rate for {', '.join(missing)}: pass --rate KIND=FRAMES_PER_S or --runs with such a run",
-              file=sys.stderr)
+        print(f"no rate for {', '.join(missing)}: pass --rate KIND=FRAMES_PER_S, --measure FRAMES, "
+              "or --runs with such a run", file=sys.stderr)
 
 
 if __name__ == "__main__":

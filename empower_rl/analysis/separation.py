@@ -29,6 +29,7 @@ from tensordict import TensorDict
 
 from empower_rl import checkpoint
 from empower_rl.diagnostics import MOVED
+from empower_rl.errors import ConfigError
 
 
 def auc(pos: torch.Tensor, neg: torch.Tensor) -> float:
@@ -54,8 +55,8 @@ def load_run(run_dir: Path):
     state = checkpoint.load(run_dir)
     cfg = OmegaConf.create(state["config"])
     env_cfg, reward, algorithm = build_pieces(cfg)
-    checkpoint.restore(algorithm, state["algorithm"], part="algorithm", resume=run_dir)
-    checkpoint.restore(reward, state["reward"], part="reward", resume=run_dir)
+    checkpoint.restore(algorithm, state["algorithm"], part="algorithm", source=str(run_dir))
+    checkpoint.restore(reward, state["reward"], part="reward", source=str(run_dir))
     return cfg, env_cfg, reward, algorithm, int(state["frames"])
 
 
@@ -185,7 +186,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {args.run_dir}: no checkpoint (checkpoints/last.pt) to load", file=sys.stderr)
         return 2
     torch.manual_seed(args.seed)
-    cfg, env_cfg, reward, algorithm, frames = load_run(args.run_dir)
+    try:
+        cfg, env_cfg, reward, algorithm, frames = load_run(args.run_dir)
+    except ConfigError as err:  # a checkpoint of an older empower-rl (checkpoint.check_fits)
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     policy_batch = policy_rollout(env_cfg, algorithm.policy, episodes=args.episodes, seed=args.seed)
     scripted_batch = scripted_rollout(env_cfg, episodes=args.scripted, seed=args.seed) if args.scripted else None
     print(f"{args.run_dir} at {frames} frames ({env_cfg['name']}): "

@@ -48,7 +48,7 @@ def load_policy(run_dir: Path):
     cfg = OmegaConf.create(state["config"])
     env_cfg, _, algorithm = build_pieces(cfg)
     try:  # a checkpoint of an older empower-rl: one line, not torch's key listing
-        checkpoint.restore(algorithm, state["algorithm"], part="algorithm", resume=run_dir)
+        checkpoint.restore(algorithm, state["algorithm"], part="algorithm", source=str(run_dir))
     except ConfigError as err:
         raise VideoError(f"{err}; analyse it with the code it was trained with (a worktree of that commit)") from None
     algorithm.eval()
