@@ -46,11 +46,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from hydra.errors import HydraException
 from omegaconf import OmegaConf
 
 from empower_rl.analysis.runs import Run, find_runs, scalars
-from hydra.errors import HydraException
-
 from empower_rl.config import (CONF_DIR, ConfigError, group_options, hydra_error, sweep_jobs, sweep_overrides,
                                validate)
 
