@@ -50,8 +50,7 @@ from hydra.errors import HydraException
 from omegaconf import OmegaConf
 
 from empower_rl.analysis.runs import Run, find_runs, scalars
-from empower_rl.config import (CONF_DIR, ConfigError, group_options, hydra_error, sweep_jobs, sweep_overrides,
-                               validate)
+from empower_rl.config import CONF_DIR, ConfigError, group_options, hydra_error, sweep_jobs, validate
 
 #: the paper's figures that train (Figures 5 and 6 are one qualitative run each)
 PAPER_FIGURES = ("fig3a_box", "fig3b_cylinder", "fig3c_sphere", "fig3d_pr2", "fig3e_pick_place", "fig4_offpolicy")
@@ -100,7 +99,7 @@ def experiment_jobs(experiment: str, overrides: Sequence[str] = ()) -> list[Job]
         raise CostError(f"--experiments {experiment}: no such experiment; choose from {', '.join(names)}")
     line = [f"experiment={experiment}", *overrides]
     try:
-        configs, lines = sweep_jobs(line), sweep_overrides(line)
+        configs = sweep_jobs(line)
         for job in configs:
             validate(job)  # the values train.py would refuse (a budget below one batch, ...)
     except ConfigError as err:
@@ -110,9 +109,11 @@ def experiment_jobs(experiment: str, overrides: Sequence[str] = ()) -> list[Job]
     if not configs:
         raise CostError(f"experiment={experiment}: its sweeper is not Hydra's basic sweeper; "
                         "the cost tool lists the jobs of basic-sweeper experiments only")
-    return [Job(kind(job.hydra.runtime.choices), layout(job.collector), int(job.collector.total_frames), list(line),
-                int(job.collector.frames_per_batch), int(job.algorithm.get("warmup_frames") or 0))
-            for job, line in zip(configs, lines)]
+    # each job's own command line is its hydra.overrides.task (the sweep's split, as launched)
+    return [Job(kind(job.hydra.runtime.choices), layout(job.collector), int(job.collector.total_frames),
+                list(job.hydra.overrides.task), int(job.collector.frames_per_batch),
+                int(job.algorithm.get("warmup_frames") or 0))
+            for job in configs]
 
 
 def run_rates(paths: Sequence[Path]) -> dict[tuple[str, str], Rate]:
