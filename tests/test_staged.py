@@ -26,14 +26,36 @@ def test_bad_stages_are_one_line(tmp_path):
         staged.main(["smoke", "--root", str(tmp_path), "--stages", "800,400"])
 
 
+def test_bad_parallel_is_one_line(tmp_path):
+    with pytest.raises(SystemExit, match="--parallel=0: expected a positive number of jobs at once"):
+        staged.main(["smoke", "--root", str(tmp_path), "--stages", "400", "--parallel", "0"])
+    assert not any(tmp_path.iterdir())  # nothing written
+
+
+def test_status_of_a_sweep_not_started_runs_nothing(tmp_path, capsys):
+    root = tmp_path / "sweep"
+    assert staged.main(["fig3a_box", "--root", str(root), "--stages", "500,1000", "--seeds", "0", "--status"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines] == ["none-s0", "icm-s0", "disagreement-s0", "empowerment_icm-s0"]
+    assert all(line.split()[1:] == ["0", "frames", "next", "stage", "500"] for line in lines)
+    assert not root.exists()
+
+
 @pytest.mark.slow
 def test_stages_resume_each_job_in_place_and_a_rerun_skips_finished_ones(tmp_path, capsys):
-    args = ["smoke", "--root", str(tmp_path), "--stages", "400,800", "--seeds", "0",
+    args = ["smoke", "--root", str(tmp_path), "--stages", "400,800", "--seeds", "0,1", "--parallel", "2",
             "--", "logger=csv", "progress=false", "collector.frames_per_batch=400"]
     assert staged.main(args) == 0
-    assert checkpoint.load(tmp_path / "s0")["frames"] == 800
-    rows = (tmp_path / "s0" / "csv" / "scalars" / "loss" / "policy.csv").read_text().split()
-    assert [int(r.split(",")[0]) for r in rows] == [400, 800]  # the second stage continued
-    capsys.readouterr()
+    out = capsys.readouterr().out
+    # two jobs side by side, and every job's first stage ran before any job's second
+    starts = [line.split()[1:4] for line in out.splitlines() if line.startswith("run ")]
+    assert sorted(map(tuple, starts[:2])) == [("s0:", "0", "->"), ("s1:", "0", "->")] and len(starts) == 4
+    for run in ("s0", "s1"):
+        assert checkpoint.load(tmp_path / run)["frames"] == 800
+        rows = (tmp_path / run / "csv" / "scalars" / "loss" / "policy.csv").read_text().split()
+        assert [int(r.split(",")[0]) for r in rows] == [400, 800]  # the second stage continued
     assert staged.main(args) == 0
-    assert "skip s0: 800 frames (stage 800)" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "skip s0: 800 frames (stage 800)" in out and "skip s1: 800 frames (stage 800)" in out
+    assert staged.main([*args[:7], "--status"]) == 0
+    assert capsys.readouterr().out.split() == ["s0", "800", "frames", "done", "s1", "800", "frames", "done"]

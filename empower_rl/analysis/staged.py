@@ -14,6 +14,8 @@ whose checkpoint already holds the stage's frames is skipped (one line each).
 
 Each job's run directory is ``<root>/<values>-s<seed>`` (``reward=icm seed=0``: ``icm-s0``),
 a plain ``train.py`` run directory that ``analysis.plot`` reads. Jobs run under ``nice``.
+``--parallel N`` runs up to N jobs of a stage side by side (a stage still ends before the next
+begins); ``--status`` prints each job's frames and the stage it is in, and runs nothing.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import argparse
 import os
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 
@@ -80,12 +83,27 @@ def run_stage(experiment: str, job: list[str], run_dir: Path, frames: int, extra
         return subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT)
 
 
+def status(jobs: list[list[str]], root: Path, stages: list[int]) -> list[str]:
+    """One line per job: its frames (from its checkpoint) and the first stage it has not
+    reached, or ``done``."""
+    lines = []
+    for job in jobs:
+        run_dir = root / job_name(job)
+        done = frames_done(run_dir) if run_dir.exists() else 0
+        todo = next((f for f in stages if done < f), None)
+        lines.append(f"{run_dir.name:<32} {done:>11,} frames  " + (f"next stage {todo:,}" if todo else "done"))
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("experiment", help="a conf/experiment file with hydra.sweeper.params")
     parser.add_argument("--root", required=True, type=Path, help="where the jobs' run directories go")
     parser.add_argument("--stages", required=True, help="comma-separated frame counts, increasing")
     parser.add_argument("--seeds", default=None, help="comma-separated seeds (default: the experiment's)")
+    parser.add_argument("--parallel", type=int, default=1,
+                        help="jobs of a stage run side by side (default 1; each job uses collector.num_workers cores)")
+    parser.add_argument("--status", action="store_true", help="print each job's frames and next stage, run nothing")
     argv = list(sys.argv[1:] if argv is None else argv)
     cut = argv.index("--") if "--" in argv else len(argv)
     args = parser.parse_args(argv[:cut])
@@ -96,18 +114,27 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"error: --stages={args.stages}: expected comma-separated frame counts") from None
     if not stages or stages != sorted(stages) or stages[0] <= 0:
         raise SystemExit(f"error: --stages={args.stages}: expected positive, increasing frame counts")
+    if args.parallel < 1:
+        raise SystemExit(f"error: --parallel={args.parallel}: expected a positive number of jobs at once")
     seeds = [int(s) for s in args.seeds.split(",")] if args.seeds else None
     jobs = sweep_jobs(args.experiment, seeds)
     root = args.root.expanduser()
+    if args.status:
+        print("\n".join(status(jobs, root, stages)), flush=True)
+        return 0
     root.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("WANDB_MODE", "offline")
     failed = []
-    for frames in stages:
-        for job in jobs:
-            run_dir = root / job_name(job)
-            if run_stage(args.experiment, job, run_dir, frames, args.overrides) != 0:
-                failed.append(f"{run_dir.name}@{frames}")
-                print(f"FAIL {run_dir.name}: see {run_dir}.log", flush=True)
+
+    def one(job: list[str], frames: int) -> None:
+        run_dir = root / job_name(job)
+        if run_stage(args.experiment, job, run_dir, frames, args.overrides) != 0:
+            failed.append(f"{run_dir.name}@{frames}")
+            print(f"FAIL {run_dir.name}: see {run_dir}.log", flush=True)
+
+    with ThreadPoolExecutor(args.parallel) as pool:  # each thread waits on one train.py process
+        for frames in stages:
+            list(pool.map(lambda job: one(job, frames), jobs))  # the stage ends before the next starts
     print(f"{len(jobs)} jobs x {len(stages)} stages; {len(failed)} failed {failed}", flush=True)
     return 1 if failed else 0
 
