@@ -59,3 +59,18 @@ def test_stages_resume_each_job_in_place_and_a_rerun_skips_finished_ones(tmp_pat
     assert "skip s0: 800 frames (stage 800)" in out and "skip s1: 800 frames (stage 800)" in out
     assert staged.main([*args[:7], "--status"]) == 0
     assert capsys.readouterr().out.split() == ["s0", "800", "frames", "done", "s1", "800", "frames", "done"]
+
+
+def test_an_interrupted_stage_starts_no_further_job(tmp_path, monkeypatch):
+    started = []
+
+    def run_stage(experiment, job, run_dir, frames, extra):
+        started.append(run_dir.name)
+        if len(started) == 1:
+            raise KeyboardInterrupt  # what Ctrl-C raises while the driver waits on the first job
+        return 0
+
+    monkeypatch.setattr(staged, "run_stage", run_stage)
+    with pytest.raises(KeyboardInterrupt):
+        staged.main(["fig3a_box", "--root", str(tmp_path), "--stages", "500,1000", "--seeds", "0"])
+    assert started == ["none-s0"]  # the three queued jobs of the stage and the next stage never start

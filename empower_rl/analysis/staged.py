@@ -132,9 +132,12 @@ def main(argv: list[str] | None = None) -> int:
             failed.append(f"{run_dir.name}@{frames}")
             print(f"FAIL {run_dir.name}: see {run_dir}.log", flush=True)
 
-    with ThreadPoolExecutor(args.parallel) as pool:  # each thread waits on one train.py process
+    # each thread waits on one train.py process; the stage ends before the next starts, and an
+    # exception (Ctrl-C) cancels the stage's queued jobs (Executor.map does) while the running
+    # ones, which get the SIGINT too, checkpoint and stop
+    with ThreadPoolExecutor(args.parallel) as pool:
         for frames in stages:
-            list(pool.map(lambda job: one(job, frames), jobs))  # the stage ends before the next starts
+            list(pool.map(lambda job: one(job, frames), jobs))
     print(f"{len(jobs)} jobs x {len(stages)} stages; {len(failed)} failed {failed}", flush=True)
     return 1 if failed else 0
 
