@@ -89,7 +89,7 @@ def status(jobs: list[list[str]], root: Path, stages: list[int]) -> list[str]:
     lines = []
     for job in jobs:
         run_dir = root / job_name(job)
-        done = frames_done(run_dir) if run_dir.exists() else 0
+        done = frames_done(run_dir)  # 0 without a checkpoint (or without the directory)
         todo = next((f for f in stages if done < f), None)
         lines.append(f"{run_dir.name:<32} {done:>11,} frames  " + (f"next stage {todo:,}" if todo else "done"))
     return lines
