@@ -157,6 +157,29 @@ def test_max_frames_cuts_every_run_at_one_budget(sweep, tmp_path):
     assert rows["icm"] == "| icm | 2 | 200 | 2 [0, 4] | 2 [0, 4] | 200 (1/2 seeds) | 0.3 [0.3, 0.3] |"
 
 
+def test_per_run_table_has_each_runs_own_last_tenth_and_lifts(sweep, tmp_path):
+    # a third icm run logged at 20 frames: its last 10 % (frames >= 1800) holds 0, 1.9 and 2.0
+    make_run(sweep / "11", {"reward/extrinsic": [(f, 0.0 if f < 1900 else f / 1000) for f in range(100, 2001, 100)]},
+             reward="icm", seed=2)
+    md = tmp_path / "fig.md"
+    plot.main([str(sweep), "--metric", "reward/extrinsic", "--table", str(md), "--per-run"])
+    text = md.read_text()
+    assert "Per run, last 10 % of its frames:" in text
+    rows = [line for line in text.split("Per run")[1].splitlines() if line.startswith("| ")]
+    assert rows[0] == ("| method | run | seed | frames | reward/extrinsic (last 10 %) | train/contact_fraction (last 10 %) "
+                       "| batches with lift reward | first lift (frames) |")
+    assert rows[1:] == [
+        "| none | 0 | 0 | 400 | 0 | 0.2 | 0 | never |",
+        "| none | 1 | 1 | 400 | 0 | 0.4 | 0 | never |",
+        "| icm | 2 | 0 | 400 | 2 | 0.6 | 2 | 300 |",
+        "| icm | 10 | 1 | 300 | 2 | 0.8 | 2 | 200 |",  # seed 1 stops at 300: its own last tenth
+        "| icm | 11 | 2 | 2,000 | 1.3 | – | 2 | 1,900 |",  # (0 + 1.9 + 2.0) / 3; it logged no contact
+    ]
+    plot.main([str(sweep), "--metric", "reward/extrinsic", "--table", str(md), "--per-run", "--max-frames", "200"])
+    rows = [line for line in md.read_text().split("Per run")[1].splitlines() if line.startswith("| icm | 10 ")]
+    assert rows == ["| icm | 10 | 1 | 200 | 4 | 0.3 | 1 | 200 |"]
+
+
 def test_curves_of_a_method_use_only_its_runs_that_logged_the_metric(sweep):
     make_run(sweep / "11", {"reward/extrinsic": [0.0, 0, 0, 9], "eval/success_rate": [0.0, 0.5, 0.5, 1.0]},
              reward="icm", seed=2)

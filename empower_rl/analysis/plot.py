@@ -2,6 +2,7 @@
 
     python -m empower_rl.analysis.plot ~/runs/fig3a_box --metric reward/extrinsic --out fig3a.png --table fig3a.md
     python -m empower_rl.analysis.plot ~/runs/fig3e_pick_place --metric eval/success_rate --minmax --out fig3e.png
+    python -m empower_rl.analysis.plot ~/runs/fig3a_box --metric eval/success_rate --per-run   # one row per seed too
 
 Arguments are run directories or folders holding them (a sweep, a folder of sweeps). Runs
 are grouped into methods by the Hydra choice that tells them apart (reward in Figure
@@ -252,6 +253,32 @@ def table(methods: dict[str, list[Run]], curves: dict[tuple[str, str], Curve], m
     return "\n".join(lines)
 
 
+def per_run(methods: dict[str, list[Run]], metrics: Sequence[str], max_frames: float | None = None) -> str:
+    """Markdown, one row per run: its frames, each metric's and diagnostic's mean over the
+    run's own last 10 % of frames (the logged values, unsmoothed), how many logged batches
+    had ``reward/extrinsic`` > 0, and its first such frame."""
+    runs = [r for rs in methods.values() for r in rs]
+    logged = set().union(*(metric_names(r.path) for r in runs))
+    columns = list(dict.fromkeys([*metrics, *(d for d in DIAGNOSTICS if d in logged)]))
+    lift = LIFT in logged
+    header = ["method", "run", "seed", "frames", *(f"{m} (last 10 %)" for m in columns)]
+    header += ["batches with lift reward", "first lift (frames)"] * lift
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for label, rs in methods.items():
+        for run in rs:
+            found = {m: series(run, m, max_frames) for m in columns}
+            ends = [s[0][-1] for s in found.values() if s is not None]
+            row = [label, run.path.name, str(run.select("seed")), f"{max(ends):,.0f}" if ends else "–"]
+            for s in found.values():
+                row.append("–" if s is None else f"{s[1][s[0] >= 0.9 * s[0][-1]].mean():.3g}")
+            if lift:
+                s = series(run, LIFT, max_frames)
+                hits = 0 if s is None else int((s[1] > 0).sum())
+                row += [str(hits), f"{s[0][np.argmax(s[1] > 0)]:,.0f}" if hits else "never"]
+            lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 def draw(curves: dict[tuple[str, str], Curve], labels: Sequence[str], metrics: Sequence[str], out: Path, *,
          minmax: bool, title: str) -> None:
     import matplotlib
@@ -291,6 +318,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--smooth", type=int, default=1, help="trailing mean over this many logged points")
     parser.add_argument("--allow-mixed", action="store_true", help="plot runs of different figures together")
     parser.add_argument("--title", help="default: the runs' W&B group")
+    parser.add_argument("--per-run", action="store_true", help="a second table, one row per run: each metric "
+                        "over the run's last 10 %% of frames, its lifting batches and first lift")
     parser.add_argument("--max-frames", type=float, help="cut every run at this many frames (seeds that went "
                         "further are compared at the same budget)")
     args = parser.parse_args(argv)
@@ -308,6 +337,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     figures = dict.fromkeys(r.figure for r in runs if r.figure)
     title = args.title or ", ".join(figures) or ", ".join(p.name for p in args.paths)
     text = table(methods, curves, args.metric, args.max_frames)
+    if args.per_run:
+        text += "\n\nPer run, last 10 % of its frames:\n\n" + per_run(methods, args.metric, args.max_frames)
     wrote = []
     if args.out is not None:
         draw(curves, list(methods), args.metric, args.out, minmax=args.minmax, title=title)
