@@ -2,5 +2,5 @@
 _target_: empower_rl.rewards.make_reward
 components: {}
 beta: 0.01                # r = r^e + beta * r^i (the paper's 0.01)
-normalize: true           # divide each intrinsic reward by its running std (rewards/normalize.py)
+normalize: true           # divide each intrinsic reward by its running std (RewardMix, rewards/mix.py)
 adaptive: null            # the paper's adaptive ICM/empowerment weights (reward=empowerment_icm)
