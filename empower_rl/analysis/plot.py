@@ -285,6 +285,7 @@ def draw(curves: dict[tuple[str, str], Curve], labels: Sequence[str], metrics: S
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import EngFormatter
 
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.5 * len(metrics), 3.8), squeeze=False)
     for ax, metric in zip(axes[0], metrics):
@@ -299,6 +300,7 @@ def draw(curves: dict[tuple[str, str], Curve], labels: Sequence[str], metrics: S
                 ax.plot(c.frames, c.min, color=f"C{i}", lw=0.8, ls="--")
                 ax.plot(c.frames, c.max, color=f"C{i}", lw=0.8, ls="--")
         ax.set(xlabel="frames", ylabel=metric)
+        ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # 500k, 1M: no overlapping six-digit ticks
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
     fig.suptitle(title)
