@@ -190,14 +190,17 @@ def cell(values: np.ndarray) -> str:
     return mean if np.isnan(lo) else f"{mean} [{lo:.3g}, {hi:.3g}]"
 
 
+def lift_frame(s: tuple[np.ndarray, np.ndarray] | None) -> float | None:
+    """The first frame of a ``reward/extrinsic`` series above 0; None if it never is."""
+    if s is None or not (s[1] > 0).any():
+        return None
+    return s[0][np.argmax(s[1] > 0)]
+
+
 def first_lift(runs: Sequence[Run], max_frames: float | None = None) -> str:
     """Mean frame of each seed's first batch with ``reward/extrinsic`` > 0, over the seeds
     that ever lifted, and how many did."""
-    firsts = []
-    for run in runs:
-        s = series(run, LIFT, max_frames)
-        if s is not None and (s[1] > 0).any():
-            firsts.append(s[0][np.argmax(s[1] > 0)])
+    firsts = [f for f in (lift_frame(series(run, LIFT, max_frames)) for run in runs) if f is not None]
     seeds = f"{len(firsts)}/{len(runs)} seeds"
     return f"{np.mean(firsts):,.0f} ({seeds})" if firsts else f"never ({seeds})"
 
@@ -272,9 +275,9 @@ def per_run(methods: dict[str, list[Run]], metrics: Sequence[str], max_frames: f
             for s in found.values():
                 row.append("–" if s is None else f"{s[1][s[0] >= 0.9 * s[0][-1]].mean():.3g}")
             if lift:
-                s = series(run, LIFT, max_frames)
-                hits = 0 if s is None else int((s[1] > 0).sum())
-                row += [str(hits), f"{s[0][np.argmax(s[1] > 0)]:,.0f}" if hits else "never"]
+                s = found[LIFT] if LIFT in found else series(run, LIFT, max_frames)
+                first = lift_frame(s)
+                row += [str(0 if s is None else int((s[1] > 0).sum())), "never" if first is None else f"{first:,.0f}"]
             lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
 
