@@ -210,6 +210,11 @@ def test_a_second_signal_exits_at_once(tmp_path):
     proc = start(run_dir, "collector.total_frames=100000", "collector.frames_per_batch=2000",
                  "checkpoint_every_frames=2000")
     wait_for_frames(proc, run_dir, 2000)
+    # the row of frame 2000 is logged just before its checkpoint is written: wait for the file
+    deadline = time.monotonic() + 60
+    while checkpoint.existing(run_dir) is None and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert checkpoint.existing(run_dir) is not None, "no checkpoint within 60 s of frame 2000"
     os.kill(proc.pid, signal.SIGTERM)
     seen = read_until(proc, "stopping at the next batch")  # two signals sent at once coalesce
     os.kill(proc.pid, signal.SIGTERM)
