@@ -118,6 +118,29 @@ def test_a_grid_of_two_choices_is_named_by_both_and_nothing_derived_from_them(tm
     assert list(plot.group(runs, plot.method_keys(runs, None))) == ["none, ppo", "icm, ppo", "none, sac", "icm, sac"]
 
 
+def test_a_key_a_method_does_not_have_is_left_out_of_its_label_unless_labels_would_collide(tmp_path):
+    """--group-by reward --group-by reward.adaptive.average: ICM has no mix, so no "icm, None"."""
+    runs = []
+    for i, (reward, average) in enumerate([("icm", None), ("empowerment_icm", "step"), ("empowerment_icm", "batch")]):
+        path = make_run(tmp_path / str(i), {"eval/success_rate": [0.0] * 4}, reward=reward, seed=i)
+        if average is not None:
+            config = OmegaConf.load(path / ".hydra" / "config.yaml")
+            OmegaConf.update(config, "reward.adaptive.average", average)
+            OmegaConf.save(config, path / ".hydra" / "config.yaml")
+        runs.append(Run.load(path))
+    keys = ["reward", "reward.adaptive.average"]
+    assert list(plot.group(runs, keys)) == ["icm", "empowerment_icm, step", "empowerment_icm, batch"]
+    # two methods that would both read "step" keep their full labels
+    both = []
+    for name in ("a", "b"):
+        path = make_run(tmp_path / name, {"eval/success_rate": [0.0] * 4})
+        config = OmegaConf.load(path / ".hydra" / "config.yaml")
+        OmegaConf.update(config, f"reward.{name}", "step")
+        OmegaConf.save(config, path / ".hydra" / "config.yaml")
+        both.append(Run.load(path))
+    assert list(plot.group(both, ["reward.a", "reward.b"])) == ["step, None", "None, step"]
+
+
 def test_one_choice_names_the_methods_when_several_split_them_alike(tmp_path):
     """Figure 3(e) with its HER half run as experiment=figure3e_her: experiment, method,
     algorithm and reward all differ together; method names them. A logger change never splits."""

@@ -172,11 +172,16 @@ def partition(runs: Sequence[Run], keys: Sequence[str]) -> set[frozenset[int]]:
 
 
 def group(runs: Sequence[Run], keys: Sequence[str]) -> dict[str, list[Run]]:
-    """Methods in order of first appearance: label (the values of ``keys``) -> runs."""
+    """Methods in order of first appearance: label (the values of ``keys``) -> runs. A key a
+    run does not have (``reward.adaptive.average`` of a reward without a mix) is left out of
+    its label, unless that would give two methods one label."""
+    values = [tuple(run.select(k) for k in keys) for run in runs]
+    full = [", ".join(map(str, v)) for v in values]
+    short = [", ".join(str(x) for x in v if x is not None) for v in values]
+    labels = short if len(set(short)) == len(set(full)) else full
     methods: dict[str, list[Run]] = {}
-    for run in runs:
-        label = ", ".join(str(run.select(k)) for k in keys) or (run.figure or "all runs")
-        methods.setdefault(label, []).append(run)
+    for run, label in zip(runs, labels):
+        methods.setdefault(label or run.figure or "all runs", []).append(run)
     return methods
 
 
