@@ -10,6 +10,7 @@ from tensordict import TensorDict
 from torchrl.data import Bounded, Composite, Unbounded
 
 from empower_rl.algorithms.ppo import PPO
+from empower_rl.analysis.plot import DIAGNOSTICS
 from empower_rl.diagnostics import manipulation_metrics
 
 OBS, ACT = 6, 3
@@ -103,6 +104,7 @@ def test_manipulation_metrics_count_contact_grasp_lift_and_tipping():
     assert m["train/object_height_max"] == pytest.approx((0.05 + 0.03) / 2)
     assert m["train/tipped_fraction"] == pytest.approx(3 / 8)
     assert m["train/lift_tipped_fraction"] == pytest.approx(1 / 3)
+    assert set(DIAGNOSTICS) <= set(m)  # the figure tables read these names: they are the ones logged
 
 
 def test_manipulation_metrics_skip_what_the_env_does_not_emit():
