@@ -39,18 +39,26 @@ def start(run_dir: Path, *overrides: str, multirun: bool = False) -> subprocess.
                             start_new_session=True)  # its own process group: killpg reaches the workers
 
 
-def wait_for_frames(proc: subprocess.Popen, run_dir: Path, frames: int, timeout: float = 300) -> int:
+def wait_until(proc: subprocess.Popen, done, what: str, timeout: float = 300, poll: float = 0.2):
+    """Poll ``done()`` until it returns something true (returned); fail if ``proc`` ends first."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        done = max(steps(run_dir), default=0)
-        if done >= frames:
-            return done
+        result = done()
+        if result:
+            return result
         if proc.poll() is not None:
-            raise AssertionError(f"the run ended (rc {proc.returncode}) before {frames} frames: "
-                                 + proc.stderr.read()[-2000:])
-        time.sleep(0.2)
+            raise AssertionError(f"the run ended (rc {proc.returncode}) before {what}: " + proc.stderr.read()[-2000:])
+        time.sleep(poll)
     proc.kill()
-    raise AssertionError(f"no {frames} frames within {timeout} s")
+    raise AssertionError(f"no {what} within {timeout} s")
+
+
+def wait_for_frames(proc: subprocess.Popen, run_dir: Path, frames: int, timeout: float = 300) -> int:
+    def reached() -> int:
+        done = max(steps(run_dir), default=0)
+        return done if done >= frames else 0
+
+    return wait_until(proc, reached, f"{frames} frames", timeout)
 
 
 def read_until(proc: subprocess.Popen, text: str) -> str:
@@ -211,10 +219,7 @@ def test_a_second_signal_exits_at_once(tmp_path):
                  "checkpoint_every_frames=2000")
     wait_for_frames(proc, run_dir, 2000)
     # the row of frame 2000 is logged just before its checkpoint is written: wait for the file
-    deadline = time.monotonic() + 60
-    while checkpoint.existing(run_dir) is None and time.monotonic() < deadline and proc.poll() is None:
-        time.sleep(0.05)
-    assert checkpoint.existing(run_dir) is not None, "no checkpoint within 60 s of frame 2000"
+    wait_until(proc, lambda: checkpoint.existing(run_dir), "a checkpoint", timeout=60, poll=0.05)
     os.kill(proc.pid, signal.SIGTERM)
     seen = read_until(proc, "stopping at the next batch")  # two signals sent at once coalesce
     os.kill(proc.pid, signal.SIGTERM)
