@@ -11,6 +11,8 @@ defaults:
   - debug: null           # debug=tiny: every piece once, in seconds, any algorithm (conf/debug/tiny.yaml)
   - _self_
   - experiment: null      # a named run or sweep: experiment=smoke, experiment=<figure>
+  - preset: null          # a named variant of the method, over any experiment: preset=paper,
+                          # cal_batch, ... (conf/preset/; docs/results/screen_box.md compares them)
   # the debug choice's settings for this algorithm, after the experiment so that they win over
   # a figure's budget (Hydra only resolves a choice in this file's own defaults, and a group
   # must come before the experiment that overrides it: experiment=smoke picks debug=tiny)

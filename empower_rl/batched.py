@@ -70,6 +70,12 @@ class BatchedEnv(EnvBase):
     Keys and specs are those of ``GymWrapper`` around the gymnasium task (observations
     float64 before ``DoubleToFloat``; ``info_keys`` as entries of the env's batch shape;
     ``truncated`` after ``max_episode_steps``, as gymnasium's ``TimeLimit``).
+
+    ``stagger``: at a full reset (the collector's first), env i's episode clock starts at a
+    random step in ``[0, max_episode_steps)`` (drawn from a generator of the env's seed), so
+    its first episode is shorter and the N episode clocks stay apart from then on, instead
+    of every env resetting at the same step (issue 26: with synchronized envs the paper's
+    per-time-step ICM average flips inside every episode, for all envs at once).
     """
 
     def __init__(
@@ -81,6 +87,7 @@ class BatchedEnv(EnvBase):
         max_episode_steps: int | None = None,
         info_keys: Sequence[str] = (),
         threads: int = 1,
+        stagger: bool = False,
         device: str | torch.device = "cpu",
     ):
         check_task(task)
@@ -101,6 +108,8 @@ class BatchedEnv(EnvBase):
         self.readings = np.zeros((num_envs, self._readers[0].layout.width))
         self._pool = ThreadPoolExecutor(len(self._chunks)) if len(self._chunks) > 1 else None
         self.elapsed = np.zeros(num_envs, dtype=np.int64)
+        self.stagger = bool(stagger)
+        self._clock_rng = np.random.default_rng()
         # the episode constants (rest height, goal), [N, ...], from a first reset of each env
         self.episode: dict[str, np.ndarray] = {}
         self._run(self._reset_chunk, np.arange(num_envs))
@@ -171,6 +180,8 @@ class BatchedEnv(EnvBase):
         envs = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask.reshape(-1).cpu().numpy())
         self._run(self._reset_chunk, envs)
         self.elapsed[envs] = 0
+        if self.stagger and mask is None:  # the first reset: episode clocks start apart
+            self.elapsed[:] = self._clock_rng.integers(0, self.max_episode_steps, self.num_envs)
         out, _ = self._outputs()
         zeros = torch.zeros((self.num_envs, 1), dtype=torch.bool, device=self.device)
         out.update({"done": zeros, "terminated": zeros.clone(), "truncated": zeros.clone()})
@@ -197,6 +208,7 @@ class BatchedEnv(EnvBase):
     def _set_seed(self, seed: int | None) -> None:
         # as GymWrapper over a SyncVectorEnv: env i gets seed + i, and seeding resets every env
         self.rngs = [seeding.np_random(None if seed is None else seed + i)[0] for i in range(self.num_envs)]
+        self._clock_rng = np.random.default_rng(None if seed is None else [seed, 1])
         self.reset()
 
     def close(self, *, raise_if_closed: bool = True) -> None:

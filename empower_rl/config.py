@@ -90,6 +90,7 @@ def one_of(*choices: str) -> Rule:
 # with an ``lr`` or a ``gamma`` is checked without a line here; tests/test_bad_config.py
 # fails on a numeric setting in conf/ that no pattern matches.
 RULES: tuple[tuple[str, Rule], ...] = (
+    ("collector.stagger", BOOL),
     ("collector.*", POSITIVE_INT),
     ("env.num_envs", POSITIVE_INT),
     ("env.max_episode_steps", POSITIVE_INT),
@@ -137,6 +138,11 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("*.clip_obs", POSITIVE),
     ("*.slope", POSITIVE),
     ("reward.adaptive.average", one_of("step", "batch")),  # rewards/mix.py AVERAGES
+    ("reward.adaptive.calibrate", Rule("a number of batches >= 2", lambda v: _is_int(v) and v >= 2).or_null()),
+    ("reward.adaptive.factor", POSITIVE),
+    ("*.norm_window", Rule("a number of values >= 2", lambda v: _is_int(v) and v >= 2).or_null()),
+    ("*.norm_center", BOOL),
+    ("*.object_change", BOOL),
     ("*_coeff", NON_NEGATIVE),
     ("*.beta", NON_NEGATIVE),
     ("*.action_l2", NON_NEGATIVE),
@@ -325,7 +331,10 @@ LOGGER_BACKENDS = ("wandb", "tensorboard")  # what RunLogger writes besides CSV
 
 
 def check_backend(cfg: DictConfig) -> None:
-    """``env.backend=batched`` for a task it does not step: one line naming the fallback."""
+    """``env.backend=batched`` for a task it does not step: one line naming the fallback;
+    ``collector.stagger`` on a backend without it."""
+    if OmegaConf.select(cfg, "collector.stagger") and cfg.env.get("backend") != "batched":
+        raise ConfigError(f"collector.stagger=true: needs env.backend=batched (env.backend={cfg.env.get('backend')})")
     if cfg.env.get("backend") == "batched":
         from empower_rl.batched import BATCHED_TASKS
 

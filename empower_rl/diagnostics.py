@@ -15,12 +15,16 @@ entries an env does not emit are skipped.
     train/tipped_fraction        steps with the object tilted more than 45 deg (``tilt``)
     train/lift_tipped_fraction   of the lifted steps, those with the object tipped over: the
                                  paper says only empowerment lifts the cylinder upright
+    train/auc_moved/<name>       for each intrinsic reward, P(its raw value on a moved step >
+                                 on a still one): does it pay for moving the object (0.5: no)?
+    train/empowerment_share      steps with the adaptive weight w_icm < 0.5 (empowerment leads)
 """
 
 from __future__ import annotations
 
 import math
 
+import torch
 from tensordict import TensorDictBase
 
 #: Lift above rest (m) counted as "lifted": the paper's Fetch reward threshold.
@@ -29,6 +33,22 @@ LIFT_HEIGHT = 0.01
 TIPPED = math.pi / 4
 #: Object displacement per step (m) counted as "moved".
 MOVED = 1e-3
+
+
+def auc(pos: torch.Tensor, neg: torch.Tensor) -> float:
+    """P(a random ``pos`` value > a random ``neg`` one), ties counted half (Mann-Whitney U)."""
+    if pos.numel() == 0 or neg.numel() == 0:
+        return float("nan")
+    both = torch.cat([pos, neg]).double()
+    ranks = torch.empty_like(both)
+    order = both.argsort()
+    ranks[order] = torch.arange(1, both.numel() + 1, dtype=torch.float64)
+    # average ranks over ties
+    values, inverse, counts = torch.unique(both, return_inverse=True, return_counts=True)
+    sums = torch.zeros_like(values).index_add_(0, inverse, ranks)
+    ranks = (sums / counts)[inverse]
+    u = ranks[: pos.numel()].sum() - pos.numel() * (pos.numel() + 1) / 2
+    return float(u / (pos.numel() * neg.numel()))
 
 
 def manipulation_metrics(batch: TensorDictBase) -> dict[str, float]:
@@ -41,7 +61,10 @@ def manipulation_metrics(batch: TensorDictBase) -> dict[str, float]:
             out[f"train/{name}"] = float(nxt.get(key).float().mean())
     if "object_state" in batch.keys():
         step = nxt.get("object_state")[..., :3] - batch.get("object_state")[..., :3]
-        out["train/object_moved_fraction"] = float((step.norm(dim=-1) > MOVED).float().mean())
+        moved = step.norm(dim=-1) > MOVED
+        out["train/object_moved_fraction"] = float(moved.float().mean())
+        if "intrinsic" in keys:
+            out.update(intrinsic_metrics(nxt.get("intrinsic"), moved))
     if "object_height" not in keys:
         return out
     height = nxt.get("object_height").float()
@@ -55,4 +78,16 @@ def manipulation_metrics(batch: TensorDictBase) -> dict[str, float]:
         out["train/tipped_fraction"] = float(tipped.float().mean())
         if lifted.any():
             out["train/lift_tipped_fraction"] = float(tipped[lifted].float().mean())
+    return out
+
+
+def intrinsic_metrics(intrinsic: TensorDictBase, moved: torch.Tensor) -> dict[str, float]:
+    """``train/auc_moved/<name>`` of each raw intrinsic reward in ``intrinsic`` (the
+    ``("next", "intrinsic")`` entries, ``[*B]``) and ``train/empowerment_share``."""
+    out = {}
+    for name, value in intrinsic.items():
+        if name == "w_icm":
+            out["train/empowerment_share"] = float((value < 0.5).float().mean())
+        elif not name.endswith("_norm") and moved.any() and not moved.all():
+            out[f"train/auc_moved/{name}"] = auc(value[moved].float(), value[~moved].float())
     return out

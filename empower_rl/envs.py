@@ -74,6 +74,7 @@ def make_env(
     num_envs: int,
     device: str | torch.device = "cpu",
     seed: int | None = None,
+    stagger: bool = False,
 ) -> TransformedEnv:
     """``num_envs`` copies of ``env_cfg.task`` stepped in this process (one vector env).
 
@@ -84,6 +85,7 @@ def make_env(
 
     ``seed`` seeds the envs and this process's torch RNG: a collector worker builds its envs
     with it, so the policy's action sampling in that worker is reproducible too.
+    ``stagger`` starts the envs' episode clocks apart (the batched backend's ``stagger``).
     """
     if seed is not None:
         torch.manual_seed(seed)
@@ -96,7 +98,9 @@ def make_env(
 
         base = BatchedEnv(env_cfg["task"], num_envs, kwargs=env_cfg.get("kwargs") or {},
                                max_episode_steps=env_cfg.get("max_episode_steps"), info_keys=info_keys,
-                               threads=env_cfg.get("threads", 1), device=device)
+                               threads=env_cfg.get("threads", 1), stagger=stagger, device=device)
+    elif stagger:
+        raise ValueError(f"collector.stagger=true: needs env.backend=batched (env.backend={backend})")
     elif backend == "gymnasium":
         base = _gymnasium_env(env_cfg, num_envs, info_keys, device)
     else:
@@ -120,13 +124,15 @@ def make_collector(
     total_frames: int,
     seed: int,
     device: str | torch.device = "cpu",
+    stagger: bool = False,
 ):
     """The collector layout measured fastest on 2 cores: one worker process per core.
 
     ``num_workers > 1``: a ``MultiSyncCollector`` of ``num_workers`` processes, each stepping
     ``num_envs / num_workers`` envs (one vector env each, :func:`make_env`); batches come back as
     ``[num_envs, frames_per_batch / num_envs]`` (envs first, then time). ``num_workers == 1``:
-    a plain ``Collector`` stepping all envs in this process.
+    a plain ``Collector`` stepping all envs in this process. ``stagger``: the envs' episode
+    clocks start apart (:func:`make_env`).
     """
     from torchrl.collectors import Collector, MultiSyncCollector
     from torchrl.weight_update import SharedMemWeightSyncScheme
@@ -134,7 +140,7 @@ def make_collector(
     per_worker = num_envs // num_workers
     if num_workers == 1:
         return Collector(
-            make_env(env_cfg, num_envs=num_envs, seed=seed),
+            make_env(env_cfg, num_envs=num_envs, seed=seed, stagger=stagger),
             policy,
             frames_per_batch=frames_per_batch,
             total_frames=total_frames,
@@ -142,7 +148,7 @@ def make_collector(
             storing_device="cpu",
         )
     return MultiSyncCollector(
-        [functools.partial(make_env, dict(env_cfg), num_envs=per_worker)] * num_workers,
+        [functools.partial(make_env, dict(env_cfg), num_envs=per_worker, stagger=stagger)] * num_workers,
         policy,
         create_env_kwargs=[{"seed": seed + 1000 * i} for i in range(num_workers)],
         frames_per_batch=frames_per_batch,

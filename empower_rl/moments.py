@@ -37,6 +37,10 @@ class RunningMoments(nn.Module):
         center: subtract the mean.
         clip: clip the standardized value to ``[-clip, clip]``.
         unbiased: the sample std (n - 1 in the denominator) instead of the population std.
+        window: forget: after each update the pooled count is capped at ``window`` values,
+            so an update of ``n`` values weighs at least ``n / window`` and old ones decay
+            geometrically (an exponential moving average of the moments); ``None`` never
+            forgets (the exact pooled moments of everything seen).
 
     Example:
         >>> norm = RunningMoments((2,))
@@ -46,10 +50,10 @@ class RunningMoments(nn.Module):
     """
 
     def __init__(self, shape: Sequence[int] | int = (), *, eps: float = 1e-8, center: bool = True,
-                 clip: float | None = None, unbiased: bool = False) -> None:
+                 clip: float | None = None, unbiased: bool = False, window: int | None = None) -> None:
         super().__init__()
         self.shape = (shape,) if isinstance(shape, int) else tuple(shape)
-        self.eps, self.center, self.clip, self.unbiased = eps, center, clip, unbiased
+        self.eps, self.center, self.clip, self.unbiased, self.window = eps, center, clip, unbiased, window
         self.rms = RunningMeanStd(shape=self.shape, epsilon=0.0)  # no prior: exact pooled moments
 
     @torch.no_grad()
@@ -58,6 +62,8 @@ class RunningMoments(nn.Module):
         x = x.detach().reshape(-1, *self.shape)
         if x.shape[0]:
             self.rms.update(x)
+            if self.window is not None:
+                self.rms.count.clamp_(max=float(self.window))
 
     @property
     def mean(self) -> torch.Tensor:

@@ -211,7 +211,7 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                 collector = make_collector(
                     env_cfg, algorithm.policy, num_envs=col.num_envs, num_workers=col.num_workers,
                     frames_per_batch=col.frames_per_batch, total_frames=col.total_frames - frames,
-                    seed=cfg.seed + frames, device=cfg.device,
+                    seed=cfg.seed + frames, device=cfg.device, stagger=bool(col.get("stagger", False)),
                 )
             evaluate = Evaluator(env_cfg, episodes=ev.episodes, seed=cfg.seed + 1) if ev.every_frames else None
             batches = iter(collector)

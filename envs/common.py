@@ -9,9 +9,19 @@ import mujoco
 import numpy as np
 from gymnasium_robotics.utils import mujoco_utils, rotations
 
-OBJECT_STATE_DIM = 12
 #: ``object_state`` width for each rotation representation (``object_rotation=``).
 OBJECT_STATE_DIMS = {"euler": 12, "matrix": 15}
+#: every task's default: continuous in the rotation, so a turn across +-pi (or through the
+#: Euler singularity) is a small change of ``object_state``, never a jump of 2 pi
+#: (``docs/results/screen_box.md``); ``"euler"`` is the Fetch observation's XYZ angles
+DEFAULT_OBJECT_ROTATION = "matrix"
+
+
+def check_rotation(rotation: str) -> str:
+    """``rotation``, or a one-line error naming ``object_rotation`` and what it accepts."""
+    if rotation not in OBJECT_STATE_DIMS:
+        raise ValueError(f"object_rotation={rotation!r}: choose one of {', '.join(OBJECT_STATE_DIMS)}")
+    return rotation
 
 
 class BatchedTask(Protocol):
@@ -70,16 +80,14 @@ def read_object(model: mujoco.MjModel, data: mujoco.MjData, site: int, out: np.n
     mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, site, out[s["object_vel6"]], 0)
 
 
-def object_state_of(r: np.ndarray, layout: Layout, dt: float, rotation: str = "euler") -> np.ndarray:
-    """The paper's extrinsic state s^ex from readings ``r`` (``[..., width]``), ``[..., 12]``
-    (``"euler"``) or ``[..., 15]`` (``"matrix"``); :func:`object_state` says what it holds."""
+def object_state_of(r: np.ndarray, layout: Layout, dt: float, rotation: str = DEFAULT_OBJECT_ROTATION) -> np.ndarray:
+    """The paper's extrinsic state s^ex from readings ``r`` (``[..., width]``), ``[..., 15]``
+    (``"matrix"``) or ``[..., 12]`` (``"euler"``); :func:`object_state` says what it holds."""
     mat = layout.col(r, "object_mat").reshape(*r.shape[:-1], 3, 3)
-    if rotation == "euler":
+    if check_rotation(rotation) == "euler":
         rot = rotations.mat2euler(mat)
-    elif rotation == "matrix":
-        rot = np.swapaxes(mat[..., :, :2], -1, -2).reshape(*r.shape[:-1], 6)
     else:
-        raise ValueError(f"object_rotation={rotation!r}: choose one of {', '.join(OBJECT_STATE_DIMS)}")
+        rot = np.swapaxes(mat[..., :, :2], -1, -2).reshape(*r.shape[:-1], 6)
     vel = layout.col(r, "object_vel6")
     return np.concatenate([layout.col(r, "object_pos"), rot, vel[..., 3:] * dt, vel[..., :3] * dt], axis=-1)
 
@@ -88,20 +96,22 @@ _OBJECT = Layout(OBJECT_FIELDS)
 
 
 def object_state(model: mujoco.MjModel, data: mujoco.MjData, site: str, dt: float,
-                 rotation: str = "euler") -> np.ndarray:
+                 rotation: str = DEFAULT_OBJECT_ROTATION) -> np.ndarray:
     """The paper's extrinsic state s^ex of one object, in the world frame.
 
-    Layout (12,): position (3, m), XYZ Euler rotation (3, rad), linear velocity (3) and
-    angular velocity (3), both multiplied by the control step ``dt`` as gymnasium-robotics
-    does for Fetch (units m/step and rad/step, which keeps all twelve entries on one scale).
-    Unlike the Fetch observation, the velocity is the object's own, never relative to the
-    gripper, so robot motion alone never changes it.
+    Layout (15,): position (3, m), the rotation as the first two columns of the rotation
+    matrix (6, each column a unit vector; Zhou et al. 2019), linear velocity (3) and angular
+    velocity (3), both multiplied by the control step ``dt`` as gymnasium-robotics does for
+    Fetch (units m/step and rad/step, which keeps the entries on one scale). Unlike the
+    Fetch observation, the velocity is the object's own, never relative to the gripper, so
+    robot motion alone never changes it.
 
-    ``rotation="matrix"`` (15,) replaces the Euler angles by the first two columns of the
-    rotation matrix (6 numbers, continuous in the rotation; Zhou et al. 2019). Euler angles
-    are what the Fetch observation carries, but they are singular at ±90° pitch: a cube
-    tipped onto a side face rests exactly there, and its resting Euler x and z then jump by up
-    to 0.17 rad from step to step (measured), which a forward model reads as motion.
+    The matrix columns are continuous in the rotation: a turn of θ moves each entry by at
+    most θ. ``rotation="euler"`` (12,) carries the XYZ Euler angles instead, as the Fetch
+    observation does (the paper's reading); they jump by 2π where an angle crosses ±π (a
+    2e-6 rad turn is then an ICM error of 19.7) and are singular at ±90° pitch, where a cube
+    resting on a side face has its Euler x and z jump by up to 0.17 rad from step to step
+    (measured): a forward model reads both as motion.
 
     The tasks compute it from their readings rows (:func:`object_state_of`); this reads
     one ``MjData`` the same way.

@@ -13,7 +13,7 @@ table, 4-D action (gripper displacement x, y, z and finger command, each in [-1,
   ``robot0:grip``) is less than ``grasp_distance`` from the object centre,
   ``r = reward_scale * (h - height_threshold)`` clipped at 0 (never negative), with ``h`` the
   object's lift above its resting height; 0 otherwise;
-- the observation dict is ``{"observation": (25,), "object_state": (12,)}``: no goal keys,
+- the observation dict is ``{"observation": (25,), "object_state": (15,)}``: no goal keys,
   as lifting is not goal-conditioned; ``object_state`` is the paper's extrinsic state s^ex
   (:func:`envs.common.object_state`);
 - ``info`` carries ``object_height`` (h, m), ``grip_distance`` (m), ``near`` (the reward's
@@ -39,7 +39,7 @@ from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.fetch_env import MujocoFetchEnv
 
 from envs import fetch_logic
-from envs.common import OBJECT_STATE_DIMS, check_action
+from envs.common import DEFAULT_OBJECT_ROTATION, OBJECT_STATE_DIMS, check_action, check_rotation
 from envs.fetch_logic import FetchTaskMixin
 
 #: The Fetch scene that gymnasium-robotics installs; its object is edited at load time.
@@ -79,7 +79,7 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
         object_mass: float = 2.0,
         obj_range: float = 0.15,
         settle_substeps: int = 20,
-        object_rotation: str = "euler",
+        object_rotation: str = DEFAULT_OBJECT_ROTATION,
         **kwargs: Any,
     ):
         """Build the task.
@@ -93,9 +93,10 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
             obj_range: half-width (m) of the square the object's reset position is drawn
                 from, around the gripper's start, as FetchPickAndPlace does.
             settle_substeps: physics steps run at reset so the object rests on the table.
-            object_rotation: how ``object_state`` carries the object's rotation: ``"euler"``
-                (the Fetch observation's XYZ angles, 12-D) or ``"matrix"`` (two columns of
-                the rotation matrix, 15-D, no singularity; see :func:`envs.common.object_state`).
+            object_rotation: how ``object_state`` carries the object's rotation: ``"matrix"``
+                (two columns of the rotation matrix, 15-D, continuous) or ``"euler"`` (the
+                Fetch observation's XYZ angles, 12-D, the paper's reading; they jump at ±π
+                and at ±90° pitch; see :func:`envs.common.object_state`).
             **kwargs: ``render_mode``, ``width``, ``height`` of gymnasium-robotics.
         """
         self.reward_scale = reward_scale
@@ -103,9 +104,7 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
         self.grasp_distance = grasp_distance
         self.object_mass = object_mass
         self.settle_substeps = settle_substeps
-        if object_rotation not in OBJECT_STATE_DIMS:
-            raise ValueError(f"object_rotation={object_rotation!r}: choose one of {', '.join(OBJECT_STATE_DIMS)}")
-        self.object_rotation = object_rotation
+        self.object_rotation = check_rotation(object_rotation)
         initial_qpos = {
             "robot0:slide0": 0.405,
             "robot0:slide1": 0.48,

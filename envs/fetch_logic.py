@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 from gymnasium_robotics.utils import rotations
 
-from envs.common import OBJECT_FIELDS, Layout, object_state_of, one_env_info, read_object, settle_fetch_object  # noqa: F401
+from envs.common import DEFAULT_OBJECT_ROTATION, OBJECT_FIELDS, Layout, object_state_of, one_env_info, read_object, settle_fetch_object  # noqa: F401
 
 #: a Fetch task's readings row; velocities are world-frame, per second
 FETCH = Layout(
@@ -113,7 +113,7 @@ def observation(r: np.ndarray, dt: float) -> np.ndarray:
     )
 
 
-def object_state(r: np.ndarray, dt: float, rotation: str = "euler") -> np.ndarray:
+def object_state(r: np.ndarray, dt: float, rotation: str = DEFAULT_OBJECT_ROTATION) -> np.ndarray:
     """The paper's extrinsic state s^ex of the object (:func:`envs.common.object_state`)."""
     return object_state_of(r, FETCH, dt, rotation)
 

@@ -6,7 +6,7 @@ observation, goal sampling); what changes:
 - reward: 1 when the object is within ``distance_threshold`` (0.05 m) of the goal, else 0
   (the paper's "Extrinsic Task Rewards"; gymnasium-robotics gives -1/0). ``compute_reward``
   follows, so HER relabelling gets the same reward for a substituted goal.
-- observation dict gains ``object_state`` (12,), see :func:`envs.common.object_state`.
+- observation dict gains ``object_state`` (15,), see :func:`envs.common.object_state`.
 - ``info`` carries ``is_success``, ``object_height`` (m above its resting height),
   ``contact`` (a finger touches the object), ``grasp`` (both do) and ``grip_pos`` (3,), the
   gripper centre in the world frame (m).
@@ -22,7 +22,7 @@ from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.pick_and_place import MujocoFetchPickAndPlaceEnv
 
 from envs import fetch_logic
-from envs.common import OBJECT_STATE_DIM, check_action
+from envs.common import DEFAULT_OBJECT_ROTATION, OBJECT_STATE_DIMS, check_action, check_rotation
 from envs.fetch_logic import FetchTaskMixin
 
 TASK_ID = "EmpowerRL/FetchPickAndPlace-v0"
@@ -32,14 +32,16 @@ MAX_EPISODE_STEPS = 50
 class FetchPickAndPlaceEnv(FetchTaskMixin, MujocoFetchPickAndPlaceEnv):
     """FetchPickAndPlace-v4 with the paper's reward and the empower-rl key contract."""
 
-    def __init__(self, distance_threshold: float = 0.05, settle_substeps: int = 20, **kwargs):
+    def __init__(self, distance_threshold: float = 0.05, settle_substeps: int = 20,
+                 object_rotation: str = DEFAULT_OBJECT_ROTATION, **kwargs):
         self.settle_substeps = settle_substeps
+        self.object_rotation = check_rotation(object_rotation)
         super().__init__(reward_type="sparse", **kwargs)
         self.distance_threshold = distance_threshold
         self.observation_space = spaces.Dict(
             {
                 **self.observation_space.spaces,
-                "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIM,), np.float64),
+                "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIMS[self.object_rotation],), np.float64),
             }
         )
 
@@ -72,7 +74,7 @@ class FetchPickAndPlaceEnv(FetchTaskMixin, MujocoFetchPickAndPlaceEnv):
             "observation": fetch_logic.observation(r, self.dt),
             "achieved_goal": achieved,
             "desired_goal": goal.copy(),
-            "object_state": fetch_logic.object_state(r, self.dt),
+            "object_state": fetch_logic.object_state(r, self.dt, self.object_rotation),
         }
         info = fetch_logic.pick_place_info(r, goal, self.height_offset, self.distance_threshold)
         return obs, fetch_logic.goal_reward(achieved, goal, self.distance_threshold), info

@@ -24,10 +24,11 @@ lift, upper-arm roll, elbow flex, forearm roll, wrist flex, wrist roll) by
 ``finger_step * a[7]`` rad (positive opens; the tip joints are coupled to the proximal
 ones, as the PR2's linkage does, so the fingertips stay parallel).
 
-Observation (34,), the paper's "poses and velocities of all joints and the object" (the
+Observation (37,), the paper's "poses and velocities of all joints and the object" (the
 paper's Gazebo state was 38-D): arm joint positions [0:7] (rad) and velocities [7:14], the
 four finger joint positions [14:18] and velocities [18:22], then the object's
-``object_state`` [22:34] (:func:`envs.common.object_state`). Velocities are multiplied by
+``object_state`` [22:37] (:func:`envs.common.object_state`; [22:34] with
+``object_rotation="euler"``). Velocities are multiplied by
 the control step ``dt`` (rad/step), as gymnasium-robotics does for Fetch.
 
 Reward (paper, "Extrinsic Task Rewards"): ``r = 500 (h - 0.012)`` while both fingers touch
@@ -52,9 +53,11 @@ from gymnasium import spaces
 
 from envs.common import (
     OBJECT_FIELDS,
-    OBJECT_STATE_DIM,
+    DEFAULT_OBJECT_ROTATION,
+    OBJECT_STATE_DIMS,
     Layout,
     check_action,
+    check_rotation,
     object_state_of,
     one_env_info,
     read_object,
@@ -152,9 +155,10 @@ def pr2_reward(height, grasp, *, reward_scale: float, height_threshold: float) -
     return np.where(grasp & (height >= height_threshold), reward_scale * (height - height_threshold), 0.0)
 
 
-def pr2_outputs(r: np.ndarray, rest_height, dt: float, *, reward_scale: float, height_threshold: float):
+def pr2_outputs(r: np.ndarray, rest_height, dt: float, *, reward_scale: float, height_threshold: float,
+                rotation: str = DEFAULT_OBJECT_ROTATION):
     """Observations, reward and ``info`` of the PR2 task for readings ``[..., width]``."""
-    obj = object_state_of(r, PR2, dt)
+    obj = object_state_of(r, PR2, dt, rotation)
     obs = np.concatenate([PR2.col(r, "arm_qpos"), PR2.col(r, "arm_qvel") * dt, PR2.col(r, "finger_qpos"),
                           PR2.col(r, "finger_qvel") * dt, obj], axis=-1)
     height = PR2.col(r, "object_pos")[..., 2] - rest_height
@@ -303,6 +307,7 @@ class PR2BoxEnv(gym.Env):
         obj_range: float = 0.06,
         n_substeps: int = 20,
         settle_substeps: int = 50,
+        object_rotation: str = DEFAULT_OBJECT_ROTATION,
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
@@ -317,6 +322,8 @@ class PR2BoxEnv(gym.Env):
             obj_range: half-width (m) of the square the box's reset position is drawn from.
             n_substeps: physics steps (0.002 s) per control step (dt = 0.04 s, as Fetch).
             settle_substeps: physics steps at reset so the box rests on the table.
+            object_rotation: how ``object_state`` carries the box's rotation, ``"matrix"``
+                (15-D) or ``"euler"`` (12-D); see :func:`envs.common.object_state`.
             render_mode: ``None``, ``"rgb_array"`` (offscreen), ``"depth_array"`` or ``"human"``.
             width, height: rendered frame size.
         """
@@ -327,6 +334,7 @@ class PR2BoxEnv(gym.Env):
         self.obj_range = obj_range
         self.n_substeps = n_substeps
         self.settle_substeps = settle_substeps
+        self.object_rotation = check_rotation(object_rotation)
         self.render_mode = render_mode
 
         self.model = build_model()
@@ -361,7 +369,7 @@ class PR2BoxEnv(gym.Env):
         self.observation_space = spaces.Dict(
             {
                 "observation": spaces.Box(-np.inf, np.inf, obs["observation"].shape, np.float64),
-                "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIM,), np.float64),
+                "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIMS[self.object_rotation],), np.float64),
             }
         )
         self._renderer = None
@@ -422,7 +430,7 @@ class PR2BoxEnv(gym.Env):
     def batch_outputs(self, r: np.ndarray, episode: dict[str, np.ndarray]):
         """Observations, reward and ``info`` for readings ``[N, width]`` (:func:`pr2_outputs`)."""
         return pr2_outputs(r, episode["rest_height"], self.dt, reward_scale=self.reward_scale,
-                           height_threshold=self.height_threshold)
+                           height_threshold=self.height_threshold, rotation=self.object_rotation)
 
     # -- gymnasium API: the same methods on this env's MjData -------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):

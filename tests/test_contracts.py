@@ -117,7 +117,10 @@ def test_reward_pipeline_on_the_env_path_and_the_batch_path(make_cfg, default_en
                                task_reward + cfg.reward.beta * batch.get(("next", "intrinsic_reward")))
 
     metrics = reward_module.update(batch)
-    assert all(k.startswith("loss/") and torch.isfinite(torch.tensor(v)) for k, v in metrics.items()), metrics
+    # named losses, and the adaptive switch's threshold where there is one
+    assert all(k.startswith("loss/") or k == "reward/threshold" for k in metrics), metrics
+    assert all(torch.isfinite(torch.tensor(v)) for v in metrics.values()), metrics
+    assert ("reward/threshold" in metrics) == bool(cfg.reward.adaptive), metrics
     for component in reward_module.components:  # each reports its loss and took an optimizer step
         assert any(k.startswith(f"loss/{component.name}") for k in metrics), (component.name, metrics)
         assert component.optimizer().state, component.name
@@ -146,7 +149,8 @@ def test_every_experiment_composes_and_each_job_validates_at_the_tiny_budget(mak
     assert jobs
     for job in jobs:
         validate(job)
-        assert OmegaConf.to_container(job.collector) == OmegaConf.to_container(tiny.collector)
+        budget = ("num_envs", "num_workers", "frames_per_batch", "total_frames")  # not a preset's stagger
+        assert {k: job.collector[k] for k in budget} == {k: tiny.collector[k] for k in budget}
         assert job.checkpoint_every_frames == tiny.checkpoint_every_frames
 
 

@@ -278,6 +278,7 @@ def test_reward_without_object_state_names_the_key_and_task(make_cfg, tmp_path, 
     cfg = make_cfg(*TINY, "reward=icm")
     cfg.env.task = "FetchReach-v4"  # a gymnasium-robotics task with no object
     cfg.env.backend = "gymnasium"  # (the batched backend steps the suite only)
+    cfg.env.kwargs = {}  # the suite's own keywords (object_rotation) are not FetchReach's
     with pytest.raises(ConfigError, match=r"task FetchReach-v4.*reward icm reads 'object_state'"):
         run(cfg, run_dir=tmp_path)
     assert not (tmp_path / "checkpoints").exists()

@@ -7,7 +7,9 @@ name: fetch_pick_place
 task: EmpowerRL/FetchPickAndPlace-v0
 num_envs: 60              # the paper's parallel Fetch envs
 max_episode_steps: 50
-kwargs: {}                # constructor keywords of the task
+kwargs:                   # constructor keywords of the task
+  object_rotation: matrix # object_state's rotation: matrix (two columns, 15-D, continuous) or euler
+                          # (XYZ angles, 12-D, the paper's reading: jumps of 2 pi at +-pi; envs/common.py)
 policy_keys: [observation, desired_goal]   # what the policy and critic read
 info_keys: [is_success, object_height, grasp]
 success_key: is_success

@@ -8,7 +8,9 @@ name: pr2_box
 task: EmpowerRL/PR2Box-v0
 num_envs: 40              # the paper's parallel PR2 envs ("due to its higher CPU requirement")
 max_episode_steps: 100
-kwargs: {}                # constructor keywords of the task (reward_scale, joint_step, ...)
+kwargs:                   # constructor keywords of the task (reward_scale, joint_step, ...)
+  object_rotation: matrix # object_state's rotation: matrix (two columns, 15-D, continuous) or euler
+                          # (XYZ angles, 12-D, the paper's reading: jumps of 2 pi at +-pi; envs/common.py)
 policy_keys: [observation]   # what the policy and critic read
 info_keys: [is_success, object_height, grasp, contact]
 success_key: is_success

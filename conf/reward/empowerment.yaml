@@ -9,6 +9,7 @@ components:
     bound: ${bound}
     negatives: 1          # policy samples per transition for the critic bounds
     state_keys: [observation]
+    object_change: false  # true: the critic reads s^ex_{t+1} - s^ex_t (the same MI given s_t; not the paper's)
     lr: 3.0e-4
     epochs: 1             # passes over each batch (replay learners: each sample)
     minibatch_size: 1000

@@ -11,3 +11,5 @@ adaptive:
   slope: 200.0
   average: step           # r_icm averaged over the envs at each time step (the paper); batch: over
                           # the whole batch, a phase switch (docs/results/diagnosis.md section 5)
+  calibrate: null         # N: threshold = factor x the mean raw ICM of collected batches N/2+1..N,
+  factor: 4.0             # ICM alone until then (not the paper's; null: the constant threshold)

@@ -28,24 +28,8 @@ from omegaconf import OmegaConf
 from tensordict import TensorDict
 
 from empower_rl import checkpoint
-from empower_rl.diagnostics import MOVED
+from empower_rl.diagnostics import MOVED, auc
 from empower_rl.errors import ConfigError
-
-
-def auc(pos: torch.Tensor, neg: torch.Tensor) -> float:
-    """P(a random ``pos`` value > a random ``neg`` one), ties counted half (Mann-Whitney U)."""
-    if pos.numel() == 0 or neg.numel() == 0:
-        return float("nan")
-    both = torch.cat([pos, neg]).double()
-    ranks = torch.empty_like(both)
-    order = both.argsort()
-    ranks[order] = torch.arange(1, both.numel() + 1, dtype=torch.float64)
-    # average ranks over ties
-    values, inverse, counts = torch.unique(both, return_inverse=True, return_counts=True)
-    sums = torch.zeros_like(values).index_add_(0, inverse, ranks)
-    ranks = (sums / counts)[inverse]
-    u = ranks[: pos.numel()].sum() - pos.numel() * (pos.numel() + 1) / 2
-    return float(u / (pos.numel() * neg.numel()))
 
 
 def load_run(run_dir: Path):

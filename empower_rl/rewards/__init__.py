@@ -52,6 +52,8 @@ class RewardModule(Compose):
         for component in self.components:
             for key, value in component.update(batch, frames=frames).items():
                 metrics[f"loss/{key.removeprefix('loss_')}"] = value
+        if self.mix.threshold is not None:  # the adaptive switch's (a calibrated one once it is set)
+            metrics["reward/threshold"] = self.mix.threshold
         return metrics
 
 
@@ -63,6 +65,8 @@ def make_reward(
     beta: float = 0.01,
     weights: Mapping[str, float] | None = None,
     normalize: bool = True,
+    norm_center: bool = False,
+    norm_window: int | None = None,
     adaptive: Mapping[str, float | str] | None = None,
 ) -> RewardModule:
     """Build the reward pipeline; ``components`` maps a name to a partial of its class."""
@@ -71,5 +75,5 @@ def make_reward(
         for name, factory in (components or {}).items()
     ]
     mix = RewardMix(tuple(c.name for c in built), beta=beta, weights=weights, normalize=normalize,
-                    adaptive=adaptive)
+                    norm_center=norm_center, norm_window=norm_window, adaptive=adaptive)
     return RewardModule(built, mix)

@@ -36,7 +36,7 @@ class EmpowermentReward(IntrinsicReward):
     """Empowerment of the behaviour policy over ``object_state``, from an MI bound.
 
     Reads ``action`` [*B, A], the state ``state_keys`` at t [*B, S] (concatenated),
-    ``("next", "object_state")`` [*B, S_ex] and, when present, ``action_log_prob`` [*B],
+    ``("next", "object_state")`` [*B, S_ex] (and ``object_state`` with ``object_change``) and, when present, ``action_log_prob`` [*B],
     ``loc``/``scale`` [*B, A]; writes ``("next", "intrinsic", "empowerment")`` [*B], the
     bound's pointwise MI estimate.
 
@@ -45,6 +45,10 @@ class EmpowermentReward(IntrinsicReward):
             called with ``x_dim``, ``y_dim``, ``z_dim``.
         negatives: policy samples ã per transition for the critic bounds' loss.
         state_keys: what s_t is (default: the full ``observation``).
+        object_change: y is the object's change s^ex_{t+1} − s^ex_t instead of s^ex_{t+1}
+            (not the paper's). Given s_t, which holds s^ex_t, the two are one-to-one, so the
+            MI is the same; the network is handed the difference it would otherwise have to
+            learn (and ``object_state``'s rotation need not match the observation's).
 
     Example:
         >>> from functools import partial  # doctest: +SKIP
@@ -65,6 +69,7 @@ class EmpowermentReward(IntrinsicReward):
         bound: Callable[..., torch.nn.Module],
         negatives: int = 1,
         state_keys: Sequence[str] = ("observation",),
+        object_change: bool = False,
         lr: float = 1e-4,
         epochs: int = 1,
         minibatch_size: int | None = None,
@@ -77,6 +82,7 @@ class EmpowermentReward(IntrinsicReward):
         self.action_dim = action_spec.shape[-1]
         self.bound = bound(x_dim=self.action_dim, y_dim=y_dim, z_dim=z_dim)
         self.negatives = negatives
+        self.object_change = object_change
         low, high = action_bounds(action_spec)
         self.register_buffer("low", low.clone())
         self.register_buffer("high", high.clone())
@@ -85,6 +91,8 @@ class EmpowermentReward(IntrinsicReward):
     def _xyz(self, td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         x = td.get("action").reshape(-1, self.action_dim)
         y = td.get(("next", OBJECT_STATE))
+        if self.object_change:
+            y = y - td.get(OBJECT_STATE)
         z = torch.cat([td.get(k) for k in self.state_keys], -1)
         return x, y.reshape(-1, y.shape[-1]), z.reshape(-1, z.shape[-1])
 

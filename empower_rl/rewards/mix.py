@@ -22,6 +22,12 @@ envs at that time step: over every batch dim but the last (time) of a collected
 ``[num_envs, T]`` batch, over the batch of an env step ``[num_envs]``, and over the whole
 sample of a flat replay batch ``[N]`` (there the envs and steps are mixed).
 
+``adaptive.calibrate: N`` (not the paper's) sets the threshold from the run itself instead of
+the constant: ``factor`` x the mean raw ICM of collected batches ``N // 2 + 1`` to ``N`` (the
+first half is skipped: its forward model is still untrained), with w_icm = 1 (ICM alone) until
+then; the threshold is kept in the state dict, so a resumed run keeps it. The constant 0.12 is
+a per-task number in the paper's units (``docs/results/screen_box.md``).
+
 ``adaptive.average: batch`` (not the paper's) averages r̄_icm over the whole collected batch,
 every env and time step, instead: the phase switch the paper describes ("after the average ICM
 reward reaches a certain threshold"), without the per-time-step switching that synchronized
@@ -56,9 +62,16 @@ class RewardMix(Transform):
         normalize: divide each component by its running std (pooled over every step and
             env of the collected batches; the mean is not subtracted, so a positive reward
             stays positive and keeps its ordering: ``RunningMoments(center=False, unbiased=True)``).
+            ``False``: each component's raw value.
+        norm_center: also subtract the running mean (not the paper's).
+        norm_window: the running moments forget, pooling at most this many values
+            (:class:`~empower_rl.moments.RunningMoments` ``window``: an exponential moving
+            average with a memory of ``norm_window / (steps per batch)`` batches); ``None``
+            never forgets (the paper's "running average", as read here).
         adaptive: ``{"icm": <name>, "empowerment": <name>, "threshold": 0.12, "slope": 200,
-            "average": "step"}`` for the paper's adaptive weights (the two names' constant
-            weights are ignored); ``average: batch`` averages ICM over the whole batch.
+            "average": "step", "calibrate": None, "factor": 4.0}`` for the paper's adaptive
+            weights (the two names' constant weights are ignored); ``average: batch`` averages
+            ICM over the whole batch; ``calibrate: N`` sets the threshold from the run's own ICM.
 
     Example:
         >>> from tensordict import TensorDict
@@ -74,6 +87,8 @@ class RewardMix(Transform):
         beta: float = 0.01,
         weights: Mapping[str, float] | None = None,
         normalize: bool = True,
+        norm_center: bool = False,
+        norm_window: int | None = None,
         adaptive: Mapping[str, float | str] | None = None,
     ) -> None:
         super().__init__(in_keys=[], out_keys=[])
@@ -88,7 +103,13 @@ class RewardMix(Transform):
         self.beta = beta
         self.weights = {n: float((weights or {}).get(n, 1.0)) for n in self.names}
         self.normalize = normalize
-        self.norms = nn.ModuleDict({n: RunningMoments(center=False, unbiased=True) for n in self.names})
+        self.norms = nn.ModuleDict({n: RunningMoments(center=norm_center, unbiased=True, window=norm_window)
+                                    for n in self.names})
+        self.calibrate = int(self.adaptive.get("calibrate") or 0) if self.adaptive else 0
+        if self.calibrate:
+            # batches seen, the sum of their mean raw ICM, and the threshold (NaN until set):
+            # buffers, so a checkpoint carries a calibration that is done or under way
+            self.register_buffer("calib", torch.tensor([0.0, 0.0, float("nan")], dtype=torch.float64))
         #: set by the trainer: fold each batch into the running statistics
         self.update_stats = False
 
@@ -119,9 +140,37 @@ class RewardMix(Transform):
         per_step = self.adaptive.get("average", "step") == "step"
         dims = tuple(range(raw.ndim - 1)) if raw.ndim >= 2 and per_step else tuple(range(raw.ndim))
         mean_icm = raw.mean(dim=dims, keepdim=True).expand_as(raw) if dims else raw
-        w_icm = 0.5 * (1 - torch.tanh(self.adaptive.get("slope", 200.0) * (mean_icm - self.adaptive.get("threshold", 0.12))))
+        threshold = self._threshold(raw)
+        if threshold is None:  # calibrating: ICM alone
+            w_icm = torch.ones_like(raw)
+        else:
+            w_icm = 0.5 * (1 - torch.tanh(self.adaptive.get("slope", 200.0) * (mean_icm - threshold)))
         next_td.set(("intrinsic", "w_icm"), w_icm)
         return {**self.weights, icm: w_icm.reshape(shape), emp: (1 - w_icm).reshape(shape)}
+
+    def _threshold(self, raw_icm: torch.Tensor) -> float | None:
+        """The switch's threshold: the constant, or (``calibrate``) the run's own, None while
+        it is being measured; a collected batch (``update_stats``) counts towards it."""
+        if not self.calibrate:
+            return float(self.adaptive.get("threshold", 0.12))
+        seen = int(self.calib[0])
+        if self.update_stats and seen < self.calibrate:
+            if seen >= self.calibrate // 2:
+                self.calib[1] += float(raw_icm.double().mean())
+            self.calib[0] += 1
+            if seen + 1 == self.calibrate:
+                used = self.calibrate - self.calibrate // 2
+                self.calib[2] = float(self.adaptive.get("factor", 4.0)) * float(self.calib[1]) / used
+        return None if torch.isnan(self.calib[2]) else float(self.calib[2])
+
+    @property
+    def threshold(self) -> float | None:
+        """The threshold in use (None: no adaptive weights, or still calibrating)."""
+        if not self.adaptive:
+            return None
+        if not self.calibrate:
+            return float(self.adaptive.get("threshold", 0.12))
+        return None if torch.isnan(self.calib[2]) else float(self.calib[2])
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         self._mix(tensordict.get("next"))

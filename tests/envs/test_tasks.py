@@ -37,7 +37,7 @@ def test_reset_and_step_follow_the_key_contract(task_env):
     task, env = task_env
     obs, info = env.reset(seed=0)
     assert env.observation_space.contains(obs), task
-    assert obs["object_state"].shape == (12,)
+    assert obs["object_state"].shape == (15,)  # the default object_rotation="matrix"
     for key in INFO_KEYS:
         assert key in info, (task, key)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())

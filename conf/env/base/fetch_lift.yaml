@@ -9,7 +9,9 @@ name: ???                 # the env file's name
 task: ???                 # its registered task (envs/registry.py)
 num_envs: 60              # the paper's parallel Fetch envs
 max_episode_steps: 50
-kwargs: {}                # constructor keywords of the task (reward_scale, height_threshold, ...)
+kwargs:                   # constructor keywords of the task (reward_scale, height_threshold, ...)
+  object_rotation: matrix # object_state's rotation: matrix (two columns, 15-D, continuous) or euler
+                          # (XYZ angles, 12-D, the paper's reading: jumps of 2 pi at +-pi; envs/common.py)
 policy_keys: [observation]   # what the policy and critic read
 info_keys: [is_success, object_height, grasp, contact]
 success_key: is_success
