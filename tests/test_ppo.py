@@ -95,7 +95,8 @@ def test_manipulation_metrics_count_contact_grasp_lift_and_tipping():
     pos[1, 2:, 0] = 0.01  # moved 1 cm in step 1
     td = TensorDict({"object_state": pos[:, :4],
                      "next": {"object_state": pos[:, 1:], "contact": contact, "grasp": grasp,
-                              "object_height": height, "tilt": tilt}}, [2, 4])
+                              "object_height": height, "tilt": tilt,
+                              "intrinsic": {"empowerment": height, "w_icm": 1 - tilt / 2}}}, [2, 4])
     m = manipulation_metrics(td)
     assert m["train/contact_fraction"] == pytest.approx(5 / 8)
     assert m["train/grasp_fraction"] == pytest.approx(2 / 8)
@@ -104,7 +105,10 @@ def test_manipulation_metrics_count_contact_grasp_lift_and_tipping():
     assert m["train/object_height_max"] == pytest.approx((0.05 + 0.03) / 2)
     assert m["train/tipped_fraction"] == pytest.approx(3 / 8)
     assert m["train/lift_tipped_fraction"] == pytest.approx(1 / 3)
-    assert set(DIAGNOSTICS) <= set(m)  # the figure tables read these names: they are the ones logged
+    assert m["train/empowerment_share"] == pytest.approx(3 / 8)  # w_icm < 0.5 where tilt > 1
+    # the figure tables read these names: they are the ones logged (PPO logs the entropy, the
+    # reward pipeline's update the threshold)
+    assert set(DIAGNOSTICS) - {"train/entropy", "reward/threshold"} <= set(m)
 
 
 def test_manipulation_metrics_skip_what_the_env_does_not_emit():

@@ -33,7 +33,8 @@ RESAMPLES = 2000
 LIFT = "reward/extrinsic"  # a seed has lifted once this batch mean is above 0
 DIAGNOSTICS = ("train/contact_fraction", "train/grasp_fraction", "train/object_moved_fraction",
                "train/object_height_mean", "train/object_height_max", "train/tipped_fraction",
-               "train/lift_tipped_fraction")
+               "train/lift_tipped_fraction", "train/entropy", "train/empowerment_share",
+               "train/auc_moved/empowerment", "reward/threshold")
 NOT_A_METHOD = ("logger",)  # choices that change where a run logs, not what it learns
 
 
