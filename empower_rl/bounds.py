@@ -255,6 +255,7 @@ class _CriticBound(MIBound):
         glu_gates: int = 256,
         activation: Activation = "relu",
         zero_init: bool = True,
+        init_gain: float = 0.0,
     ) -> None:
         super().__init__(x_dim, y_dim, z_dim)
         self.net = glu_mlp(
@@ -265,8 +266,8 @@ class _CriticBound(MIBound):
             hidden=tuple(hidden),
             activation=activation,
         )
-        if zero_init:  # the untrained critic says "no information" everywhere
-            zero_output_layer(self.net, bias=self.no_information)
+        if zero_init:  # the untrained critic says "no information" everywhere (init_gain: nearly)
+            zero_output_layer(self.net, bias=self.no_information, gain=init_gain)
         self.norm = RunningMoments((x_dim + y_dim + z_dim,), eps=1e-6)
 
     def _net_input(self, x, y, z):

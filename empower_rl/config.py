@@ -121,6 +121,7 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("*.glu_layers", NON_NEGATIVE_INT),
     ("*.warmup_frames", NON_NEGATIVE_INT),
     ("*.replay_k", NON_NEGATIVE_INT),
+    ("*.replay_frames", NON_NEGATIVE_INT),
     ("*.batch_size", POSITIVE_INT),
     ("*.minibatch_size", POSITIVE_INT),
     ("*.buffer_size", POSITIVE_INT),

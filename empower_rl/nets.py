@@ -83,12 +83,15 @@ def output_layer(net: nn.Module) -> nn.Linear:
     return [m for m in net.modules() if isinstance(m, nn.Linear)][-1]
 
 
-def zero_output_layer(net: nn.Module, *, bias: float = 0.0) -> None:
+def zero_output_layer(net: nn.Module, *, bias: float = 0.0, gain: float = 0.0) -> None:
     """Zero the weights of the last ``nn.Linear`` in ``net`` and set its bias to ``bias``: its
     output starts at that constant (an untrained intrinsic reward network then says nothing,
-    instead of a random function of its inputs)."""
+    instead of a random function of its inputs). ``gain`` > 0 keeps PyTorch's initial weights
+    scaled by ``gain`` instead of zeros: the output starts within ``gain`` x its usual spread of
+    the constant, and the layers below get gradients from the first step."""
     last = output_layer(net)
-    nn.init.zeros_(last.weight)
+    with torch.no_grad():
+        last.weight.mul_(gain)
     nn.init.constant_(last.bias, bias)
 
 

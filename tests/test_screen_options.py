@@ -46,6 +46,8 @@ def test_a_centred_mix_subtracts_the_running_mean():
 def test_the_calibrated_threshold_is_factor_times_the_second_half_of_the_first_batches():
     mix = RewardMix(("icm", "empowerment"), normalize=False, adaptive={**ADAPTIVE, "calibrate": 4, "factor": 3.0})
     assert mix.threshold is None
+    # a checkpoint during calibration is written: checkpoints refuse non-finite state
+    assert all(torch.isfinite(v).all() for v in mix.state_dict().values())
     levels = [0.5, 0.4, 0.01, 0.03]  # the first half (an untrained model's) is skipped
     for level in levels:
         mix.update_stats = True
@@ -132,3 +134,31 @@ def test_batch_readouts_say_whether_a_reward_pays_for_moving_the_object():
     assert "train/auc_moved/icm_norm" not in out
     assert out["train/empowerment_share"] == 0.25
     assert auc(torch.tensor([1.0]), torch.tensor([1.0])) == 0.5
+
+
+def test_a_replayed_critic_trains_as_many_steps_on_its_last_transitions():
+    from functools import partial
+
+    from torchrl.data import Bounded, Composite, Unbounded
+
+    from empower_rl.bounds import JSDBound
+    from empower_rl.rewards.empowerment import EmpowermentReward
+
+    spec = Composite(observation=Unbounded((5,)), object_state=Unbounded((3,)))
+
+    def batch(n: int, fill: float) -> TensorDict:
+        return TensorDict({"observation": torch.full((n, 5), fill), "object_state": torch.randn(n, 3),
+                           "action": torch.rand(n, 2), "next": {"object_state": torch.randn(n, 3)}}, [n])
+
+    emp = EmpowermentReward(observation_spec=spec, action_spec=Bounded(-1, 1, (2,)), bound=partial(JSDBound, hidden=(8,)),
+                            minibatch_size=10, epochs=2, replay_frames=50)
+    seen = []
+    loss = emp.loss
+    emp.loss = lambda td: (seen.append(td.get("observation")[:, 0].clone()), loss(td))[1]
+    for fill in range(4):  # 4 batches of 30: the buffer keeps the last 50 transitions
+        seen.clear()
+        emp.update(batch(30, float(fill)))
+        assert len(seen) == 2 * 3  # epochs x minibatches of the batch, as without replay
+    drawn = torch.cat(seen)
+    assert set(drawn.tolist()) <= {2.0, 3.0} and (drawn == 2.0).any()  # the last 50 only, older ones too
+    assert len(emp._replay) == 50

@@ -13,3 +13,4 @@ components:
     lr: 3.0e-4
     epochs: 1             # passes over each batch (replay learners: each sample)
     minibatch_size: 1000
+    replay_frames: 0      # N: minibatches drawn from the last N transitions, not the batch alone (not the paper's)

@@ -116,15 +116,20 @@ class BenchConfig:
     glu_layers: int = 2
     glu_gates: int = 256
     activation: str = "relu"
+    zero_init: bool = True  # the critics' output layer starts at "no information" (the RL default)
+    init_gain: float = 0.0  # with zero_init: its initial weights x this instead of zeros
 
     def bound_kwargs(self, name: str) -> dict:
         """Constructor kwargs for bound ``name`` (the network used in the table)."""
-        return {
+        kwargs = {
             "hidden": tuple(self.hidden[name]),
             "activation": self.activation,
             "glu_layers": self.glu_layers,
             "glu_gates": self.glu_gates,
         }
+        if BOUNDS[name].needs_x_neg:  # the critic bounds
+            kwargs.update(zero_init=self.zero_init, init_gain=self.init_gain)
+        return kwargs
 
 
 def _loss(
@@ -312,6 +317,10 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--glu-layers", type=int, default=d.glu_layers, help="GLU layers (0: plain MLP)")
     p.add_argument("--glu-gates", type=int, default=d.glu_gates)
     p.add_argument("--weight-decay", type=float, default=d.weight_decay)
+    p.add_argument("--no-zero-init", dest="zero_init", action="store_false",
+                   help="KLD/JSD critics start from PyTorch's init, not at 'no information'")
+    p.add_argument("--init-gain", type=float, default=d.init_gain,
+                   help="with zero init: the critic's initial output weights x this instead of zeros")
     p.add_argument("--eval-z", type=int, default=d.eval_z, help="held-out z values")
     p.add_argument("--eval-k", type=int, default=d.eval_k, help="(x, y) draws per held-out z")
     p.add_argument("--threads", type=int, default=1, help="torch threads")
@@ -347,6 +356,8 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
         glu_gates=a.glu_gates,
         eval_z=a.eval_z,
         eval_k=a.eval_k,
+        zero_init=a.zero_init,
+        init_gain=a.init_gain,
     )
     if a.hidden is not None:
         cfg.hidden = {b: tuple(a.hidden) for b in BOUNDS}

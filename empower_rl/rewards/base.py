@@ -60,13 +60,16 @@ class IntrinsicReward(Transform, abc.ABC):
     reads_skill: ClassVar[bool] = False
 
     def __init__(
-        self, *, name: str | None = None, lr: float = 1e-3, epochs: int = 1, minibatch_size: int | None = None
+        self, *, name: str | None = None, lr: float = 1e-3, epochs: int = 1, minibatch_size: int | None = None,
+        replay_frames: int = 0,
     ) -> None:
         super().__init__(in_keys=[], out_keys=[])
         if name is not None:
             self.name = name
         self.lr, self.epochs, self.minibatch_size = lr, epochs, minibatch_size
+        self.replay_frames = int(replay_frames)
         self._optimizer: torch.optim.Optimizer | None = None
+        self._replay = None  # the last replay_frames transitions it was updated on (made at the first update)
 
     @property
     def out_key(self) -> tuple[str, str]:
@@ -114,8 +117,28 @@ class IntrinsicReward(Transform, abc.ABC):
             self._optimizer = torch.optim.Adam(self.parameters(), lr=self.lr)
         return self._optimizer
 
+    def _minibatches(self, flat: TensorDictBase, size: int):
+        """``epochs`` passes of minibatches of ``size``: over ``flat`` itself, or (``replay_frames``)
+        as many minibatches drawn from the last ``replay_frames`` transitions, ``flat`` included."""
+        if not self.replay_frames:
+            for _ in range(self.epochs):
+                for idx in torch.randperm(flat.numel(), device=flat.device).split(size):
+                    yield flat[idx]
+            return
+        if self._replay is None:
+            from torchrl.data import LazyTensorStorage, ReplayBuffer
+
+            self._replay = ReplayBuffer(storage=LazyTensorStorage(self.replay_frames, device=flat.device or "cpu"),
+                                        batch_size=size)
+        self._replay.extend(flat.exclude(("next", "intrinsic")))
+        for _ in range(self.epochs * -(-flat.numel() // size)):
+            yield self._replay.sample()
+
     def update(self, td: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
         """``epochs`` passes of minibatch steps over ``td`` (flattened); mean losses as floats.
+        With ``replay_frames``, the same number of steps on minibatches drawn from the last
+        ``replay_frames`` transitions (more interacting transitions for the same compute; the
+        buffer is not checkpointed: a resumed run refills it).
 
         A non-finite loss raises :class:`RewardError` before its optimizer step.
         """
@@ -123,19 +146,18 @@ class IntrinsicReward(Transform, abc.ABC):
         size = self.minibatch_size or flat.numel()
         sums: dict[str, float] = {}
         steps = 0
-        for _ in range(self.epochs):
-            for idx in torch.randperm(flat.numel(), device=flat.device).split(size):
-                losses = self.loss(flat[idx])
-                total = sum(losses.values())
-                if not torch.isfinite(total):
-                    raise RewardError(f"reward {self.name}: loss is {float(total)} at frame {frames}")
-                opt = self.optimizer()
-                opt.zero_grad()
-                total.backward()
-                opt.step()
-                for key, value in losses.items():
-                    sums[key] = sums.get(key, 0.0) + float(value.detach())
-                steps += 1
+        for minibatch in self._minibatches(flat, size):
+            losses = self.loss(minibatch)
+            total = sum(losses.values())
+            if not torch.isfinite(total):
+                raise RewardError(f"reward {self.name}: loss is {float(total)} at frame {frames}")
+            opt = self.optimizer()
+            opt.zero_grad()
+            total.backward()
+            opt.step()
+            for key, value in losses.items():
+                sums[key] = sums.get(key, 0.0) + float(value.detach())
+            steps += 1
         return {key: value / steps for key, value in sums.items()}
 
     def get_extra_state(self) -> dict:

@@ -49,6 +49,9 @@ class EmpowermentReward(IntrinsicReward):
             (not the paper's). Given s_t, which holds s^ex_t, the two are one-to-one, so the
             MI is the same; the network is handed the difference it would otherwise have to
             learn (and ``object_state``'s rotation need not match the observation's).
+        replay_frames: train the critic on minibatches drawn from its last ``replay_frames``
+            transitions instead of the current batch alone (not the paper's;
+            :meth:`~empower_rl.rewards.base.IntrinsicReward.update`).
 
     Example:
         >>> from functools import partial  # doctest: +SKIP
@@ -73,9 +76,10 @@ class EmpowermentReward(IntrinsicReward):
         lr: float = 1e-4,
         epochs: int = 1,
         minibatch_size: int | None = None,
+        replay_frames: int = 0,
         name: str | None = None,
     ) -> None:
-        super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size)
+        super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size, replay_frames=replay_frames)
         y_dim = require_key(observation_spec, OBJECT_STATE, self.name).shape[-1]
         self.state_keys = list(state_keys)
         z_dim = sum(require_key(observation_spec, k, self.name).shape[-1] for k in self.state_keys)

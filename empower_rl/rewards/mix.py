@@ -107,9 +107,10 @@ class RewardMix(Transform):
                                     for n in self.names})
         self.calibrate = int(self.adaptive.get("calibrate") or 0) if self.adaptive else 0
         if self.calibrate:
-            # batches seen, the sum of their mean raw ICM, and the threshold (NaN until set):
-            # buffers, so a checkpoint carries a calibration that is done or under way
-            self.register_buffer("calib", torch.tensor([0.0, 0.0, float("nan")], dtype=torch.float64))
+            # batches seen, the sum of their mean raw ICM, and the threshold (-1 until set; a
+            # checkpoint refuses non-finite state): buffers, so a checkpoint carries a
+            # calibration that is done or under way
+            self.register_buffer("calib", torch.tensor([0.0, 0.0, -1.0], dtype=torch.float64))
         #: set by the trainer: fold each batch into the running statistics
         self.update_stats = False
 
@@ -161,7 +162,7 @@ class RewardMix(Transform):
             if seen + 1 == self.calibrate:
                 used = self.calibrate - self.calibrate // 2
                 self.calib[2] = float(self.adaptive.get("factor", 4.0)) * float(self.calib[1]) / used
-        return None if torch.isnan(self.calib[2]) else float(self.calib[2])
+        return None if self.calib[2] < 0 else float(self.calib[2])
 
     @property
     def threshold(self) -> float | None:
@@ -170,7 +171,7 @@ class RewardMix(Transform):
             return None
         if not self.calibrate:
             return float(self.adaptive.get("threshold", 0.12))
-        return None if torch.isnan(self.calib[2]) else float(self.calib[2])
+        return None if self.calib[2] < 0 else float(self.calib[2])
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         self._mix(tensordict.get("next"))
