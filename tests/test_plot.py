@@ -163,12 +163,13 @@ def test_table_has_the_hand_computed_numbers(sweep, tmp_path):
     header = rows["method"]
     assert "reward/extrinsic final" in header and "first lift (frames)" in header
     assert "train/contact_fraction (last 10 %)" in header and "grasp_fraction" not in header  # absent: omitted
-    # none: zeros; contact over the last 10 % of 400 frames (frame 400 only): 0.2 and 0.4
-    assert rows["none"] == "| none | 2 | 400 | 0 [0, 0] | 0 [0, 0] | never (0/2 seeds) | 0.3 [0.2, 0.4] |"
+    # none: zeros; lift reward and contact over the last 10 % of 400 frames (frame 400 only): 0, 0
+    # and 0.2, 0.4
+    assert rows["none"] == "| none | 2 | 400 | 0 [0, 0] | 0 [0, 0] | never (0/2 seeds) | 0 [0, 0] | 0.3 [0.2, 0.4] |"
     # icm: curves stop at 300 (seed 1's end); final 1 and 2, best 1 and 4; first lift at 300 and 200;
-    # contact over frames >= 270 (frame 300 only): 0.5 and 0.8
+    # lift reward and contact over frames >= 270 (frame 300 only): 1, 2 and 0.5, 0.8
     assert rows["icm"] == ("| icm | 2 | 300 (longest 400) | 1.5 [1, 2] | 2.5 [1, 4] | 250 (2/2 seeds) "
-                           "| 0.65 [0.5, 0.8] |")
+                           "| 1.5 [1, 2] | 0.65 [0.5, 0.8] |")
 
 
 def test_max_frames_cuts_every_run_at_one_budget(sweep, tmp_path):
@@ -176,8 +177,8 @@ def test_max_frames_cuts_every_run_at_one_budget(sweep, tmp_path):
     plot.main([str(sweep), "--metric", "reward/extrinsic", "--table", str(md), "--max-frames", "200"])
     rows = {line.split(" | ")[0].strip("| "): line for line in md.read_text().splitlines() if line.startswith("| ")}
     # icm up to frame 200: seed 0 [0, 0] (no lift yet), seed 1 [0, 4] (lift at 200);
-    # contact over frames >= 180 (frame 200 only): 0.3 and 0.3
-    assert rows["icm"] == "| icm | 2 | 200 | 2 [0, 4] | 2 [0, 4] | 200 (1/2 seeds) | 0.3 [0.3, 0.3] |"
+    # lift reward and contact over frames >= 180 (frame 200 only): 0, 4 and 0.3, 0.3
+    assert rows["icm"] == "| icm | 2 | 200 | 2 [0, 4] | 2 [0, 4] | 200 (1/2 seeds) | 2 [0, 4] | 0.3 [0.3, 0.3] |"
 
 
 def test_per_run_table_has_each_runs_own_last_tenth_and_lifts(sweep, tmp_path):
@@ -257,3 +258,23 @@ def test_allow_mixed_plots_two_figures_as_two_methods(tmp_path):
     result = cli(*args, "--allow-mixed")
     assert result.returncode == 0, result.stderr
     assert "2 methods by env (fetch_box 1, fetch_sphere 1)" in result.stdout
+
+
+def test_tables_give_the_mean_of_the_last_five_evaluations(tmp_path):
+    """Issue 26's goal reads a seed's mean deterministic evaluation success over its last five
+    evaluations: seed 0 evaluated 6 times (the first, 1.0, is left out), seed 1 twice."""
+    root = tmp_path / "screen"
+    evals0 = [(100 * i, v) for i, v in enumerate([1.0, 0.0, 0.2, 0.4, 0.6, 0.8], start=1)]
+    make_run(root / "0", {"reward/extrinsic": [0.0] * 4, "eval/success_rate": evals0}, reward="icm", seed=0)
+    make_run(root / "1", {"reward/extrinsic": [0.0] * 4, "eval/success_rate": [(200, 0.5), (400, 0.1)]},
+             reward="icm", seed=1)
+    md = tmp_path / "t.md"
+    plot.main([str(root), "--metric", "reward/extrinsic", "--table", str(md), "--per-run"])
+    text = md.read_text()
+    head, per_run = text.split("Per run")
+    header, _, row = (line.split(" | ") for line in head.splitlines() if line.startswith("|"))  # one method
+    assert row[header.index("eval/success_rate (last 5)")] == "0.35 [0.3, 0.4]"  # 0.4 and 0.3
+    runs = [line.split(" | ") for line in per_run.splitlines() if line.startswith("|")][2:]
+    col = next(line for line in per_run.splitlines() if line.startswith("| method |")).split(" | ").index(
+        "eval/success_rate (last 5)")
+    assert [r[col] for r in runs] == ["0.4", "0.3"]

@@ -108,7 +108,7 @@ def test_manipulation_metrics_count_contact_grasp_lift_and_tipping():
     assert m["train/empowerment_share"] == pytest.approx(3 / 8)  # w_icm < 0.5 where tilt > 1
     # the figure tables read these names: they are the ones logged (PPO logs the entropy, the
     # reward pipeline's update the threshold)
-    assert set(DIAGNOSTICS) - {"train/entropy", "reward/threshold"} <= set(m)
+    assert set(DIAGNOSTICS) - {"train/entropy", "reward/threshold", "reward/extrinsic"} <= set(m)
 
 
 def test_manipulation_metrics_skip_what_the_env_does_not_emit():

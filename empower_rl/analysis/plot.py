@@ -31,7 +31,9 @@ from empower_rl.analysis.runs import Run, find_runs, metric_names, scalars
 CI = 0.95
 RESAMPLES = 2000
 LIFT = "reward/extrinsic"  # a seed has lifted once this batch mean is above 0
-DIAGNOSTICS = ("train/contact_fraction", "train/grasp_fraction", "train/object_moved_fraction",
+EVAL = "eval/success_rate"  # the deterministic policy's; issue 26's goal reads its last five
+LAST_EVALS = 5
+DIAGNOSTICS = (LIFT, "train/contact_fraction", "train/grasp_fraction", "train/object_moved_fraction",
                "train/object_height_mean", "train/object_height_max", "train/tipped_fraction",
                "train/lift_tipped_fraction", "train/entropy", "train/empowerment_share",
                "train/auc_moved/empowerment", "reward/threshold")
@@ -217,6 +219,12 @@ def last_tenth(c: Curve) -> np.ndarray:
     return c.seeds[:, c.frames >= 0.9 * c.frames[-1]].mean(axis=1)
 
 
+def last_evals(run: Run, max_frames: float | None = None, n: int = LAST_EVALS) -> float:
+    """The mean of a run's last ``n`` logged ``eval/success_rate`` values (NaN without any)."""
+    s = series(run, EVAL, max_frames)
+    return float("nan") if s is None else float(s[1][-n:].mean())
+
+
 def frames_reached(runs: Sequence[Run], metric: str, max_frames: float | None = None) -> str:
     ends = [s[0][-1] for s in (series(r, metric, max_frames) for r in runs) if s is not None]
     lo, hi = min(ends), max(ends)
@@ -248,8 +256,10 @@ def table(methods: dict[str, list[Run]], curves: dict[tuple[str, str], Curve], m
     runs = [r for rs in methods.values() for r in rs]
     diagnostics = [d for d in DIAGNOSTICS if any((label, d) in curves for label in methods)]
     lift = any(series(r, LIFT, max_frames) is not None for r in runs)
+    evals = any(series(r, EVAL, max_frames) is not None for r in runs)
     header = ["method", "seeds", "frames"] + [f"{m} {w}" for m in metrics for w in ("final", "best")]
-    header += ["first lift (frames)"] * lift + [f"{d} (last 10 %)" for d in diagnostics]
+    header += ["first lift (frames)"] * lift + [f"{EVAL} (last {LAST_EVALS})"] * evals
+    header += [f"{d} (last 10 %)" for d in diagnostics]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for label, rs in methods.items():
         row = [label, str(len(rs)), frames_reached(rs, metrics[0], max_frames) if (label, metrics[0]) in curves else "–"]
@@ -258,6 +268,7 @@ def table(methods: dict[str, list[Run]], curves: dict[tuple[str, str], Curve], m
             n = "" if c is None or len(c.seeds) == len(rs) else f" (n={len(c.seeds)})"
             row += [cell(c.seeds[:, -1]) + n, cell(c.seeds.max(axis=1)) + n] if c is not None else ["–", "–"]
         row += [first_lift(rs, max_frames)] * lift
+        row += [cell(np.array([last_evals(r, max_frames) for r in rs]))] * evals
         row += [cell(last_tenth(curves[label, d])) if (label, d) in curves else "–" for d in diagnostics]
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
@@ -271,7 +282,9 @@ def per_run(methods: dict[str, list[Run]], metrics: Sequence[str], max_frames: f
     logged = set().union(*(metric_names(r.path) for r in runs))
     columns = list(dict.fromkeys([*metrics, *(d for d in DIAGNOSTICS if d in logged)]))
     lift = LIFT in logged
+    evals = EVAL in logged
     header = ["method", "run", "seed", "frames", *(f"{m} (last 10 %)" for m in columns)]
+    header += [f"{EVAL} (last {LAST_EVALS})"] * evals
     header += ["batches with lift reward", "first lift (frames)"] * lift
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for label, rs in methods.items():
@@ -281,6 +294,7 @@ def per_run(methods: dict[str, list[Run]], metrics: Sequence[str], max_frames: f
             row = [label, run.path.name, str(run.select("seed")), f"{max(ends):,.0f}" if ends else "–"]
             for s in found.values():
                 row.append("–" if s is None else f"{s[1][s[0] >= 0.9 * s[0][-1]].mean():.3g}")
+            row += [f"{last_evals(run, max_frames):.3g}"] * evals
             if lift:
                 s = found[LIFT] if LIFT in found else series(run, LIFT, max_frames)
                 first = lift_frame(s)
