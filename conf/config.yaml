@@ -34,6 +34,9 @@ evaluation:               # the deterministic policy: extrinsic return and succe
 progress: true            # the console progress bar
 
 hydra:
+  job:
+    name: train           # the log file's name (train.log) whichever command started the run:
+                          # python train.py, empower-rl or python -m empower_rl
   run:
     dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}
   sweep:

@@ -18,33 +18,90 @@ from omegaconf.errors import OmegaConfBaseException
 
 from empower_rl.errors import ConfigError  # and from here: ``from empower_rl.config import ConfigError``
 
-CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+
+def _conf_dir() -> Path:
+    """Where the Hydra configs are: the copy a wheel ships inside the package
+    (``empower_rl/conf``, package data built from the top-level ``conf/``), else the clone's
+    top-level ``conf/`` (an editable install, or the source tree on the path). The top-level
+    ``conf/`` is the one copy kept in git (pyproject.toml maps it into the wheel)."""
+    package = Path(__file__).resolve().parent
+    shipped = package / "conf"
+    return shipped if (shipped / "config.yaml").is_file() else package.parent / "conf"
+
+
+#: the Hydra config directory of ``empower-rl`` / ``train.py`` (:func:`_conf_dir`)
+CONF_DIR = _conf_dir()
 
 
 LOGGER_MODES = ("offline", "online", "disabled")  # W&B's modes (logger.mode)
 
 
-def group_options(group: str, conf_dir: Path = CONF_DIR) -> list[str]:
-    return sorted(p.stem for p in (conf_dir / group).glob("*.yaml"))
+def config_dirs(searchpath: Iterable[str] = (), conf_dir: Path = CONF_DIR) -> list[Path]:
+    """``conf_dir`` and the directories ``hydra.searchpath`` adds to it (``file://<dir>``, a
+    plain path, or ``pkg://<package>``): where a user keeps config groups and options of their
+    own (README, "Your own configs"). Entries that name no directory here are left out."""
+    import importlib.util
+
+    dirs = [conf_dir]
+    for entry in searchpath:
+        scheme, sep, where = str(entry).partition("://")
+        if not sep:
+            scheme, where = "file", str(entry)
+        if scheme == "file":
+            path = Path(where).expanduser()
+        elif scheme == "pkg":
+            try:
+                spec = importlib.util.find_spec(where.replace("/", "."))
+            except (ImportError, ValueError):
+                spec = None
+            locations = list(spec.submodule_search_locations or []) if spec is not None else []
+            path = Path(locations[0]) if locations else None
+        else:
+            path = None
+        if path is not None and path.is_dir():
+            dirs.append(path)
+    return dirs
+
+
+def group_options(group: str, conf_dir: Path = CONF_DIR, *, searchpath: Iterable[str] = ()) -> list[str]:
+    """The options of config group ``group``: its YAML files in ``conf_dir`` and in the
+    ``searchpath`` directories (:func:`config_dirs`)."""
+    return sorted({p.stem for d in config_dirs(searchpath, conf_dir) for p in (d / group).glob("*.yaml")})
+
+
+def config_groups(conf_dir: Path = CONF_DIR, *, searchpath: Iterable[str] = ()) -> set[str]:
+    """The top-level config groups of ``conf_dir`` and of the ``searchpath`` directories."""
+    return {p.name for d in config_dirs(searchpath, conf_dir) for p in d.iterdir() if p.is_dir()}
+
+
+def searchpath_of(overrides: Iterable[str]) -> list[str]:
+    """The ``hydra.searchpath=[...]`` entries of a command line ([] without one)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    for override in OverridesParser.create().parse_overrides(list(overrides)):
+        if override.get_key_element() == "hydra.searchpath" and isinstance(override.value(), list):
+            return [str(v) for v in override.value()]
+    return []
 
 
 def check_group_choices(overrides: Iterable[str], conf_dir: Path = CONF_DIR) -> None:
-    """Reject ``group=option`` overrides (sweeps included) whose option has no file."""
+    """Reject ``group=option`` overrides (sweeps included) whose option has no file, in
+    ``conf_dir`` or in a directory that the command line's ``hydra.searchpath`` adds."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    groups = {p.name for p in conf_dir.iterdir() if p.is_dir()}
-    for override in OverridesParser.create().parse_overrides(list(overrides)):
+    overrides = list(overrides)
+    searchpath = searchpath_of(overrides)
+    groups = config_groups(conf_dir, searchpath=searchpath)
+    for override in OverridesParser.create().parse_overrides(overrides):
         group = override.key_or_group.lstrip("+~")
         if group not in groups or override.is_delete():
             continue
+        options = group_options(group, conf_dir, searchpath=searchpath)
         values = list(override.sweep_string_iterator()) if override.is_sweep_override() else [override.value()]
         for value in values:
             for option in value if isinstance(value, list) else [value]:
-                if str(option) not in group_options(group, conf_dir):
-                    raise ConfigError(
-                        f"{group}={option}: no such {group}; choose one of "
-                        f"{', '.join(group_options(group, conf_dir))}"
-                    )
+                if str(option) not in options:
+                    raise ConfigError(f"{group}={option}: no such {group}; choose one of {', '.join(options)}")
 
 
 @dataclass(frozen=True)
@@ -217,11 +274,22 @@ def check_top_level(cfg: DictConfig, conf_dir: Path = CONF_DIR) -> None:
     """Refuse a top-level key that nothing reads (``+sed=3``): the accepted ones are those
     of ``conf/config.yaml`` and the config groups."""
     primary = OmegaConf.load(conf_dir / "config.yaml")
-    groups = [p.name for p in conf_dir.iterdir() if p.is_dir()]
+    groups = sorted(config_groups(conf_dir, searchpath=_searchpath(cfg)))
     accepted = [k for k in primary if k not in ("defaults", "hydra")] + groups
     unknown = [k for k in cfg if k not in accepted and k != "hydra"]
     if unknown:
         raise ConfigError(f"{unknown[0]}: not a setting; the top-level settings are {', '.join(sorted(accepted))}")
+
+
+def _searchpath(cfg: DictConfig) -> list[str]:
+    """``hydra.searchpath`` of the run: from ``cfg``'s hydra node when composed with it
+    (preflight), else from the running Hydra app; [] outside Hydra."""
+    from hydra.core.hydra_config import HydraConfig
+
+    found = OmegaConf.select(cfg, "hydra.searchpath", default=None)
+    if found is None and HydraConfig.initialized():
+        found = HydraConfig.get().searchpath
+    return [str(v) for v in found or []]
 
 
 def check_device(device: Any) -> None:

@@ -156,11 +156,11 @@ def measure(job: Job, frames: int, root: Path) -> Rate:
     run_dir = root / job.kind.replace("/", "-")
     skip = -(-max(job.batch, job.warmup) // job.batch) * job.batch
     timed = -(-frames // job.batch) * job.batch
-    cmd = [sys.executable, str(CONF_DIR.parent / "train.py"), *job.overrides, f"collector.total_frames={skip + timed}",
+    cmd = [sys.executable, "-m", "empower_rl", *job.overrides, f"collector.total_frames={skip + timed}",
            f"hydra.run.dir={run_dir}", "logger=csv", "progress=false", "evaluation.every_frames=null",
            "checkpoint_every_frames=null", "resume=null"]
     print(f"measuring {job.kind}: {skip + timed:,} frames ({skip:,} not timed)", file=sys.stderr, flush=True)
-    done = subprocess.run(cmd, cwd=CONF_DIR.parent, capture_output=True, text=True)
+    done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0:
         tail = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
         raise CostError(f"measuring {job.kind} failed: {tail}")

@@ -33,7 +33,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-TRAIN_PY = Path(__file__).resolve().parents[2] / "train.py"
 MIB = 2**20
 LONG_RUN = "collector.total_frames=1000000000"  # outlasts any soak
 
@@ -142,7 +141,7 @@ def train_command(overrides: list[str], run_dir: Path) -> list[str]:
     extra = [f"hydra.run.dir={run_dir}"] if "hydra.run.dir" not in keys else []
     extra += [LONG_RUN] if "collector.total_frames" not in keys else []
     extra += ["progress=false"] if "progress" not in keys else []
-    return [sys.executable, str(TRAIN_PY), *overrides, *extra]
+    return [sys.executable, "-m", "empower_rl", *overrides, *extra]  # train.py's app, from a wheel too
 
 
 STARTUP_S = 600.0  # the most the soak waits for the run's first batch
@@ -226,8 +225,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--root", type=Path, default=None,
                         help="directory for the run, its output and soak.csv (default: a temporary one, removed)")
     args = parser.parse_args(ours)
-    if not TRAIN_PY.is_file():
-        parser.error(f"no train.py at {TRAIN_PY}: run the soak from a checkout of the repository")
     root = args.root or Path(tempfile.mkdtemp(prefix="soak-"))
     root.mkdir(parents=True, exist_ok=True)
     print(f"soak: {args.minutes:g} min of train.py {' '.join(overrides)}, RSS of the process tree every "

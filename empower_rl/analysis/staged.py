@@ -27,10 +27,7 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-
 from empower_rl.config import CONF_DIR
-
-ROOT = CONF_DIR.parent
 
 
 def sweep_jobs(experiment: str, seeds: list[int] | None = None) -> list[list[str]]:
@@ -74,13 +71,13 @@ def run_stage(experiment: str, job: list[str], run_dir: Path, frames: int, extra
     if done >= frames:
         print(f"skip {run_dir.name}: {done} frames (stage {frames})", flush=True)
         return 0
-    cmd = ["nice", "-n", "10", sys.executable, str(ROOT / "train.py"), f"experiment={experiment}", *job,
+    cmd = ["nice", "-n", "10", sys.executable, "-m", "empower_rl", f"experiment={experiment}", *job,
            f"collector.total_frames={frames}", f"hydra.run.dir={run_dir}", *extra]
     if done > 0:
         cmd.append(f"resume={run_dir}")
     print(f"run  {run_dir.name}: {done} -> {frames} frames", flush=True)
     with open(run_dir.parent / f"{run_dir.name}.log", "a") as log:
-        return subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=ROOT)
+        return subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT)
 
 
 def status(jobs: list[list[str]], root: Path, stages: list[int]) -> list[str]:
@@ -118,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"error: --parallel={args.parallel}: expected a positive number of jobs at once")
     seeds = [int(s) for s in args.seeds.split(",")] if args.seeds else None
     jobs = sweep_jobs(args.experiment, seeds)
-    root = args.root.expanduser()
+    root = args.root.expanduser().resolve()  # the jobs' hydra.run.dir, whatever their cwd
     if args.status:
         print("\n".join(status(jobs, root, stages)), flush=True)
         return 0
