@@ -154,6 +154,7 @@ def make_collector(
         frames_per_batch=frames_per_batch,
         total_frames=total_frames,
         cat_results=0,
+        use_buffers=True,  # what TorchRL infers for our static specs, said so it need not warn each run
         # workers copy the weights at update_policy_weights_(), never mid-update
         weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)},
         device=device,

@@ -15,6 +15,7 @@ W&B run keeps its id (``<run dir>/wandb/run_id``), so the dashboard shows one ru
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,8 @@ from tqdm.auto import tqdm
 
 
 class RunLogger:
-    """Fans metrics out to every configured backend and drives the console progress bar.
+    """Fans metrics out to every configured backend and drives the console: one line naming
+    the run and where it writes, then (:meth:`open_progress`) the progress bar.
 
     Args:
         run_dir: the Hydra run directory.
@@ -55,6 +57,8 @@ class RunLogger:
         trim_csv(run_dir / "csv" / "scalars", start_frame)
         self.loggers: list[Logger] = [CSVLogger(exp_name="csv", log_dir=str(run_dir))]
         mode = os.environ.get("WANDB_MODE") or mode
+        mode = "offline" if mode == "dryrun" else mode
+        writes = ["CSV"]
         for backend in backends:
             if backend == "wandb" and mode == "disabled":
                 continue
@@ -65,7 +69,7 @@ class RunLogger:
                     WandbLogger(
                         exp_name=name,
                         offline=False,  # torchrl's offline=True forces WANDB_MODE for the whole process
-                        mode="offline" if mode == "dryrun" else mode,
+                        mode=mode,
                         id=wandb_run_id(run_dir),
                         save_dir=str(run_dir),
                         project=project,
@@ -73,27 +77,39 @@ class RunLogger:
                         tags=list(tags),
                         config=dict(config or {}),
                         log_env_packages=False,
+                        **wandb_console(mode),
                     )
                 )
+                writes.append(f"W&B {mode}")
             elif backend == "tensorboard":
                 from torchrl.record.loggers.tensorboard import TensorboardLogger
 
                 self.loggers.append(TensorboardLogger(exp_name="tensorboard", log_dir=str(run_dir)))
+                writes.append("TensorBoard")
             else:
                 raise ValueError(f"logger backend {backend!r}: choose from wandb, tensorboard")
         if config is not None:
             for logger in self.loggers:
                 if logger.__class__.__name__ != "WandbLogger":  # W&B got it in init
                     logger.log_hparams(dict(config))
-        self.bar = tqdm(
-            total=total_frames,
-            initial=start_frame,
-            unit="frame",
-            unit_scale=True,
-            dynamic_ncols=True,
-            disable=not progress,
-            desc=name,
-        )
+        where = "continuing at frame {:,} in".format(start_frame) if start_frame else "writing to"
+        print(f"{name}: {where} {shown_path(run_dir)} ({', '.join(writes)})", file=sys.stderr, flush=True)
+        self.name, self.total_frames, self.start_frame, self.progress = name, total_frames, start_frame, progress
+        self.bar: tqdm | None = None
+
+    def open_progress(self) -> None:
+        """Draw the progress bar, once the collector's worker processes have started (what
+        they print at start-up then comes before it, not through it)."""
+        if self.bar is None:
+            self.bar = tqdm(
+                total=self.total_frames,
+                initial=self.start_frame,
+                unit="frame",
+                unit_scale=True,
+                dynamic_ncols=True,
+                disable=not self.progress,
+                desc=self.name,
+            )
 
     def log(self, metrics: Mapping[str, float], *, step: int) -> None:
         """Log ``metrics`` at frame ``step`` to every backend."""
@@ -114,14 +130,35 @@ class RunLogger:
 
     def advance(self, frames: int, postfix: Mapping[str, float]) -> None:
         """Move the progress bar (frames done, frames/s and time left come from tqdm)."""
+        self.open_progress()
         self.bar.update(frames)
         self.bar.set_postfix({k: f"{v:.3g}" for k, v in postfix.items()}, refresh=False)
 
     def close(self) -> None:
-        self.bar.close()
+        if self.bar is not None:
+            self.bar.close()
         for logger in self.loggers:
             if logger.__class__.__name__ == "WandbLogger":
                 logger.experiment.finish()
+
+
+def wandb_console(mode: str) -> dict[str, Any]:
+    """``wandb.init`` keywords for W&B's own console lines: none in offline mode (the run's
+    first line already says where it writes; ``wandb sync`` uploads it, README "W&B"), W&B's
+    usual ones online (the run's URL). ``WANDB_SILENT`` / ``WANDB_QUIET``, when set, decide."""
+    if mode != "offline" or {"WANDB_SILENT", "WANDB_QUIET"} & set(os.environ):
+        return {}
+    import wandb
+
+    return {"settings": wandb.Settings(silent=True)}
+
+
+def shown_path(path: Path) -> str:
+    """``path`` relative to the working directory when it is below it (``outputs/...``)."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
 
 
 def wandb_run_id(run_dir: Path) -> str:

@@ -198,7 +198,8 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
         run_dir, backends=list(cfg.logger.backends), mode=cfg.logger.get("mode", "offline"), name=name,
         project=cfg.logger.project, group=group, tags=tags,
         config={**OmegaConf.to_container(cfg, resolve=True), "bound_used": bound_used(cfg)},
-        total_frames=col.total_frames, start_frame=frames, progress=cfg.progress,
+        total_frames=frames + -(-(col.total_frames - frames) // col.frames_per_batch) * col.frames_per_batch,
+        start_frame=frames, progress=cfg.progress,  # the bar's total: whole batches, as the collector collects
     )
     collector = evaluate = None
     signals = StopSignals(on_force=lambda signum: _force_exit(signum, collector, run_dir, saved_at))
@@ -214,6 +215,7 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                     seed=cfg.seed + frames, device=cfg.device, stagger=bool(col.get("stagger", False)),
                 )
             evaluate = Evaluator(env_cfg, episodes=ev.episodes, seed=cfg.seed + 1) if ev.every_frames else None
+            logger.open_progress()  # after the workers started: one bar, not broken by their start-up
             batches = iter(collector)
             while signals.received is None:
                 try:
