@@ -176,41 +176,65 @@ def load(resume: str | os.PathLike) -> dict[str, Any]:
     return load_checked(resume)[1]
 
 
+LOCK = ".lock"  # in the run directory: the training process's PID, under its exclusive flock
+
+
 @contextlib.contextmanager
 def hold(run_dir: str | os.PathLike) -> Iterator[None]:
-    """One training process per run directory: an exclusive ``flock`` on the directory itself
-    (no file is written; the kernel drops the lock when the process dies, kill -9 included).
-    A second process gets a one-line :class:`ConfigError` before it writes anything, instead of
-    two runs interleaving their checkpoints and CSV rows (which happened once by hand)."""
+    """One training process per run directory: an exclusive ``flock`` on ``<run dir>/.lock``,
+    which holds the holder's PID. The kernel drops the lock when the process ends, kill -9
+    included, so the lock of a killed run never blocks ``resume=auto``; the file stays (it is
+    never removed: a process that opened it just before would lock a file nobody else sees),
+    and the next holder writes its own PID. A second process gets a one-line
+    :class:`ConfigError` naming the holder's PID before it writes anything, instead of two runs
+    interleaving their checkpoints and CSV rows (which happened by hand: a background run that
+    ignored SIGINT kept writing while a second one started). The descriptor is not inherited
+    by the collector's spawned workers, so they never hold it past the trainer."""
     path = Path(run_dir)
     path.mkdir(parents=True, exist_ok=True)
-    fd = os.open(path, os.O_RDONLY)
+    fd = os.open(path / LOCK, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
     try:
         _lock(fd, path)
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         yield
     finally:
         os.close(fd)  # releases the lock
 
 
 def check_free(run_dir: str | os.PathLike) -> None:
-    """The one-line refusal of :func:`hold`, without keeping the lock (the command line checks
-    before Hydra writes its files into the run directory)."""
-    path = Path(run_dir)
-    if not path.is_dir():
-        return
-    fd = os.open(path, os.O_RDONLY)
+    """The one-line refusal of :func:`hold`, without keeping the lock or writing anything (the
+    command line checks before Hydra writes its files into the run directory)."""
+    lock = Path(run_dir) / LOCK
     try:
-        _lock(fd, path)
+        fd = os.open(lock, os.O_RDONLY | os.O_CLOEXEC)
+    except FileNotFoundError:
+        return  # no run has trained here (or none since this code)
+    try:
+        _lock(fd, Path(run_dir))
     finally:
         os.close(fd)
+
+
+def holder(run_dir: str | os.PathLike) -> int | None:
+    """The PID written by the process that holds (or last held) ``run_dir``'s lock."""
+    try:
+        return int((Path(run_dir) / LOCK).read_text().strip())
+    except (OSError, ValueError):
+        return None
 
 
 def _lock(fd: int, path: Path) -> None:
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
-        raise ConfigError(f"hydra.run.dir={path}: another process is training in this run directory; "
-                          "wait for it or stop it (SIGTERM checkpoints it), or choose another hydra.run.dir") from None
+        pid = holder(path)
+        if pid is None or pid == os.getpid():  # a PID not written yet, or this process's own run
+            who, stop = ("this process" if pid else "another process"), "stop it (SIGTERM checkpoints it)"
+        else:
+            who, stop = f"process {pid}", f"stop it with kill {pid} (SIGTERM checkpoints it)"
+        raise ConfigError(f"hydra.run.dir={path}: {who} is training in this run directory; wait for it or "
+                          f"{stop}, or choose another hydra.run.dir") from None
 
 
 def existing(run_dir: str | os.PathLike) -> Path | None:

@@ -3,6 +3,7 @@ requeue under submitit, sweep re-runs, and logs that continue. Real subprocesses
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -243,6 +244,39 @@ def test_kill_9_loses_at_most_one_checkpoint_period(tmp_path):
     rc, err = finish(start(run_dir, *cmd))
     assert rc == 0, err[-2000:]
     assert_one_frame_axis(run_dir, total)  # the rows after the checkpoint were dropped, not duplicated
+
+
+@pytest.mark.slow
+def test_a_live_run_refuses_a_second_naming_its_pid_and_its_kill_9_frees_the_dir(tmp_path):
+    """One writer per run directory: a second start in the dir of a live run (here in the
+    background, SIGINT ignored, as a script starts it) is refused in one line naming the
+    holder's PID, before it writes anything; once the trainer is killed (kill -9, its workers
+    left to die on their own), ``resume=auto`` continues there at once."""
+    run_dir = tmp_path / "run"
+    cmd = ("checkpoint_every_frames=100", "collector.total_frames=100000")
+    proc = subprocess.Popen([sys.executable, str(ROOT / "train.py"), *BASE, *cmd, f"hydra.run.dir={run_dir}"], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        wait_until(proc, lambda: checkpoint.existing(run_dir), "a checkpoint")
+        proc.send_signal(signal.SIGINT)  # ignored: it trains on
+        config = run_dir / ".hydra" / "config.yaml"
+        before = config.stat().st_mtime_ns
+        second = subprocess.run([sys.executable, str(ROOT / "train.py"), *BASE, *cmd, f"hydra.run.dir={run_dir}"],
+                                cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert second.returncode == 2 and second.stderr.strip() == (
+            f"error: hydra.run.dir={run_dir}: process {proc.pid} is training in this run directory; wait for it or "
+            f"stop it with kill {proc.pid} (SIGTERM checkpoints it), or choose another hydra.run.dir"), second.stderr
+        assert config.stat().st_mtime_ns == before and proc.poll() is None
+        os.kill(proc.pid, signal.SIGKILL)  # the trainer only
+        proc.wait(timeout=30)
+        kept = checkpoint.load(run_dir)["frames"]
+        rc, err = finish(start(run_dir, "checkpoint_every_frames=100", f"collector.total_frames={kept + 200}"))
+        assert rc == 0, err[-2000:]
+        assert checkpoint.load(run_dir)["frames"] == kept + 200 and checkpoint.holder(run_dir) != proc.pid
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)  # the killed trainer's workers, if any are left
 
 
 # -- dead workers ------------------------------------------------------------------------

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -133,14 +134,17 @@ def test_existing_run_is_never_overwritten(tmp_path):
 @pytest.mark.slow
 def test_two_processes_never_train_in_one_run_dir(make_cfg, tmp_path):
     """While one process trains in a run dir (the lock is held), a second start there is
-    refused in one line before it writes anything; once the first ends, the dir is free."""
+    refused in one line naming the holder's PID, before it writes anything; once the first
+    ends, the dir is free."""
     with checkpoint.hold(tmp_path):
         result = train(f"hydra.run.dir={tmp_path}", *TINY)
         assert result.returncode == 2, result.stderr[-2000:]
-        assert "another process is training in this run directory" in result.stderr
-        with pytest.raises(ConfigError, match="another process is training"):
+        assert result.stderr.strip() == (
+            f"error: hydra.run.dir={tmp_path}: process {os.getpid()} is training in this run directory; wait for "
+            f"it or stop it with kill {os.getpid()} (SIGTERM checkpoints it), or choose another hydra.run.dir")
+        with pytest.raises(ConfigError, match="this process is training"):
             run(make_cfg(*TINY), run_dir=tmp_path)  # the same process, another open: refused too
-    assert not any(tmp_path.iterdir())  # nothing written by either refusal
+    assert [p.name for p in tmp_path.iterdir()] == [checkpoint.LOCK]  # the lock's file only: nothing else written
     run(make_cfg(*TINY), run_dir=tmp_path)  # released: the run goes ahead
     assert checkpoint.existing(tmp_path) is not None
 
