@@ -27,6 +27,24 @@ def test_only_the_unactionable_notice_is_dropped(monkeypatch):
     assert table == {module: {"9.9.9": "an upgrade you should make"}, "other": {"1.0": "kept"}}
 
 
+def test_torchrls_storage_info_is_dropped_and_its_warnings_kept():
+    import logging
+
+    from torchrl._utils import logger as torchrl_logger
+
+    seen: list[str] = []
+    handler = logging.Handler(logging.INFO)
+    handler.emit = lambda record: seen.append(record.getMessage())
+    torchrl_logger.addHandler(handler)  # TorchRL's logger does not propagate to the root's
+    try:
+        torchrl_logger.info("Initialized LazyTensorStorage with torch.Size([1000000]) shape")
+        torchrl_logger.info("another note")
+        torchrl_logger.warning("Initialized LazyTensorStorage with a problem")
+    finally:
+        torchrl_logger.removeHandler(handler)
+    assert seen == ["another note", "Initialized LazyTensorStorage with a problem"]
+
+
 def test_importing_the_library_and_the_task_suite_prints_nothing():
     done = subprocess.run([sys.executable, "-c", "import empower_rl, envs, gymnasium_robotics"], cwd=ROOT,
                           capture_output=True, text=True, timeout=300)
