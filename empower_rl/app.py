@@ -17,7 +17,7 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
-from empower_rl.config import CONF_DIR, ConfigError, preflight
+from empower_rl.config import CONF_DIR, ConfigError, preflight, sweep_subdir
 
 
 def fail(err: Exception, status: int = 2) -> None:
@@ -47,8 +47,10 @@ def main(cfg: DictConfig) -> None:
 
 
 def cli() -> None:
-    """The console entry point: check the command line, then run Hydra."""
+    """The console entry point: name a sweep's job directories by what differs between the
+    jobs (:func:`empower_rl.config.sweep_subdir`), check the command line, then run Hydra."""
     try:
+        sys.argv.extend(sweep_subdir(sys.argv[1:]))
         preflight(sys.argv[1:])
     except ConfigError as err:
         fail(err)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
 from empower_rl.errors import ConfigError  # and from here: ``from empower_rl.config import ConfigError``
@@ -533,8 +533,7 @@ def check_run_dir(run_dir: str | Path, resume: str | None) -> None:
 def check_sweep_dir(job: DictConfig, num: int) -> None:
     """With ``resume=null``, refuse a sweep whose job ``num`` would start over a run already
     in its directory (with ``resume=auto``, the default, a re-run of the same sweep into the
-    same ``hydra.sweep.dir`` continues unfinished jobs and skips finished ones); only the
-    default subdir is known."""
+    same ``hydra.sweep.dir`` continues unfinished jobs and skips finished ones)."""
     from empower_rl import checkpoint
 
     job_dir = sweep_job_dir(job, num)
@@ -549,10 +548,85 @@ def check_sweep_dir(job: DictConfig, num: int) -> None:
 
 
 def sweep_job_dir(job: DictConfig, num: int) -> Path | None:
-    """Where job ``num`` of a sweep writes, when the subdir is the default job number."""
-    if OmegaConf.to_container(job.hydra.sweep, resolve=False)["subdir"] != "${hydra.job.num}":
+    """Where job ``num`` of a sweep writes: ``hydra.sweep.dir`` / ``hydra.sweep.subdir`` as
+    the job will resolve them (the job number, or the names :func:`sweep_subdir` gives); None
+    when that needs what only the launched job knows (e.g. ``${hydra.job.id}``)."""
+    job = job.copy()
+    with open_dict(job.hydra.job):
+        job.hydra.job.num = num
+    try:
+        return Path(str(OmegaConf.select(job, "hydra.sweep.dir", throw_on_missing=True))) / str(
+            OmegaConf.select(job, "hydra.sweep.subdir", throw_on_missing=True))
+    except OmegaConfBaseException:
         return None
-    return Path(job.hydra.sweep.dir) / str(num)
+
+
+#: the subdir Hydra names a sweep's jobs by when nothing else is set: 0/, 1/, ...
+NUMBERED = "${hydra.job.num}"
+
+
+def sweep_subdir(argv: Sequence[str], conf_dir: Path = CONF_DIR) -> list[str]:
+    """``["hydra.sweep.subdir=..."]``: a multirun's job directories named by what tells the
+    jobs apart, as ``analysis.staged`` names them: the values of the keys the sweep varies
+    (the experiment's ``hydra.sweeper.params``, then the command line's sweeps), the seed last
+    as ``s<seed>`` (``experiment=fig3a_box seed=0``: ``none-s0``, ``icm-s0``, ...;
+    ``experiment=smoke seed=0,1``: ``s0``, ``s1``). ``[]`` (Hydra's ``0/``, ``1/``, ...) for a
+    single run, when the command line or the experiment sets ``hydra.sweep.subdir``, under
+    another sweeper, for a key these names cannot spell (``group@package``, a nested group),
+    and when ``hydra.sweep.dir`` already holds numbered jobs (a sweep started before the names
+    came in continues in them)."""
+    from hydra import initialize_config_dir
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra._internal.utils import get_args_parser
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+    from hydra.types import RunMode
+
+    try:
+        args = get_args_parser().parse_args(list(argv))
+    except SystemExit:
+        return []
+    if not args.multirun or args.cfg or args.info or args.help or args.hydra_help or args.shell_completion \
+            or args.config_name or args.config_path or args.config_dir or args.experimental_rerun:
+        return []
+    overrides = list(args.overrides)
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
+    except HydraException:
+        return []
+    if any(o.key_or_group == "hydra.sweep.subdir" for o in parsed):
+        return []
+    try:
+        with initialize_config_dir(str(conf_dir), version_base="1.3"):
+            master = GlobalHydra.instance().config_loader().load_configuration(
+                "config", overrides, run_mode=RunMode.MULTIRUN)
+    except (HydraException, OmegaConfBaseException):
+        return []  # preflight names what does not compose
+    sweeper = f"{BasicSweeper.__module__}.{BasicSweeper.__name__}"
+    if master.hydra.sweeper._target_ != sweeper or \
+            OmegaConf.to_container(master.hydra.sweep, resolve=False)["subdir"] != NUMBERED:
+        return []
+    keys = list(master.hydra.sweeper.params or {})
+    keys += [o.key_or_group for o in parsed if o.is_sweep_override() and o.key_or_group not in keys]
+    keys = [k for k in keys if k != "seed" and not k.startswith("hydra.")]
+    choices = master.hydra.runtime.choices
+    if any(o.package for o in parsed if o.key_or_group in keys) or any("/" in k or "@" in k for k in keys):
+        return []
+    if _numbered_jobs_in(master):
+        return []
+    parts = [f"${{hydra.runtime.choices.{k}}}" if k in choices else f"${{{k}}}" for k in keys]
+    return ["hydra.sweep.subdir=" + "-".join([*parts, "s${seed}"])]
+
+
+def _numbered_jobs_in(master: DictConfig) -> bool:
+    """Whether ``hydra.sweep.dir`` holds jobs of a sweep named ``0/``, ``1/``, ..."""
+    try:
+        root = Path(str(OmegaConf.select(master, "hydra.sweep.dir", throw_on_missing=True)))
+    except OmegaConfBaseException:
+        return False
+    return root.is_dir() and any(p.name.isdigit() and ((p / ".hydra").is_dir() or (p / "checkpoints").exists())
+                                 for p in root.iterdir())
 
 
 def sweep_jobs(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> list[DictConfig]:
@@ -680,12 +754,18 @@ def _preflight(args, overrides: list[str], conf_dir: Path) -> None:
         return  # another primary config than conf/config.yaml: Hydra composes it
     if args.multirun:
         # Hydra writes the sweep directory before any job starts: check every job first
+        seen: dict[Path, int] = {}
         for num, job in enumerate(sweep_jobs(overrides, conf_dir)):
             validate(job)
-            if (job_dir := sweep_job_dir(job, num)) is not None:
+            job_dir = sweep_job_dir(job, num)
+            if job_dir is not None and seen.setdefault(job_dir, num) != num:
+                raise ConfigError(f"hydra.sweep.subdir={OmegaConf.to_container(job.hydra.sweep)['subdir']}: jobs "
+                                  f"{seen[job_dir]} and {num} would both write to {job_dir}; name the jobs' "
+                                  "directories by a key that tells them apart (or by ${hydra.job.num})")
+            if job_dir is not None:
                 checkpoint.check_free(job_dir)
             check_sweep_dir(job, num)
-            if job.resume == RESUME_AUTO and (job_dir := sweep_job_dir(job, num)) is not None:
+            if job.resume == RESUME_AUTO and job_dir is not None:
                 check_resume(job, job_dir)
         return
     with initialize_config_dir(str(conf_dir), version_base="1.3"):

@@ -74,3 +74,33 @@ def test_an_interrupted_stage_starts_no_further_job(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         staged.main(["fig3a_box", "--root", str(tmp_path), "--stages", "500,1000", "--seeds", "0"])
     assert started == ["none-s0"]  # the three queued jobs of the stage and the next stage never start
+
+
+def multirun_dirs(*argv: str) -> list[str]:
+    """The job directories ``python train.py -m <argv>`` writes, relative to the sweep dir."""
+    from empower_rl.config import sweep_job_dir, sweep_jobs, sweep_subdir
+
+    overrides = [*argv, *sweep_subdir(["-m", *argv])]
+    return [str(sweep_job_dir(job, num).relative_to(job.hydra.sweep.dir)) for num, job in enumerate(sweep_jobs(overrides))]
+
+
+def test_a_multirun_names_its_job_dirs_by_what_differs_as_the_staged_driver_does(tmp_path):
+    sweep = f"hydra.sweep.dir={tmp_path / 'sweep'}"
+    assert multirun_dirs("experiment=fig4_offpolicy", "debug=tiny", "seed=0", sweep) == ["ppo-s0", "sac-s0"]
+    assert multirun_dirs("experiment=smoke", "seed=0,1", sweep) == ["s0", "s1"]
+    assert multirun_dirs("experiment=smoke", "reward=icm,rnd", sweep) == ["icm-s0", "rnd-s0"]
+    for experiment in ("fig3a_box", "fig3e_pick_place", "figure3e_her"):  # the same names as analysis.staged's
+        named = multirun_dirs(f"experiment={experiment}", "seed=0,1", sweep)
+        assert sorted(named) == sorted(staged.job_name(job) for job in staged.sweep_jobs(experiment, seeds=[0, 1]))
+    # a subdir the command line sets is kept; a sweep started with numbered jobs goes on in them
+    assert multirun_dirs("seed=0,1", "hydra.sweep.subdir=run${hydra.job.num}", sweep) == ["run0", "run1"]
+    checkpoint.save(tmp_path / "sweep" / "1", {"frames": 7})
+    assert multirun_dirs("experiment=smoke", "seed=0,1", sweep) == ["0", "1"]
+
+
+def test_two_jobs_named_alike_are_refused_in_one_line(tmp_path):
+    from empower_rl.config import ConfigError, preflight
+
+    with pytest.raises(ConfigError, match=r"^hydra.sweep.subdir=same: jobs 0 and 1 would both write to .*/same; "):
+        preflight(["-m", "seed=0,1", "hydra.sweep.subdir=same", f"hydra.sweep.dir={tmp_path / 'sweep'}"])
+    assert not (tmp_path / "sweep").exists()

@@ -323,7 +323,7 @@ def test_submitit_local_requeues_a_signalled_job_which_finishes_in_place(tmp_pat
     proc = start(sweep, "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=20",
                  f"hydra.sweep.dir={sweep}", f"collector.total_frames={total}", "checkpoint_every_frames=100000",
                  "seed=0", multirun=True)
-    job = sweep / "0"
+    job = sweep / "s0"
     wait_for_frames(proc, job, 300)
     task = _submitit_task(sweep / ".submitit")
     assert task is not None, "no submitit task process found"
@@ -343,14 +343,14 @@ def test_a_sweep_rerun_skips_finished_jobs_and_continues_interrupted_ones(tmp_pa
     rc, err = finish(start(sweep, *cmd, multirun=True))
     assert rc == 0, err[-2000:]
     # job 1 as a kill -9 after its checkpoint at 200 left it: previous.pt is the newest
-    (sweep / "1" / "checkpoints" / "last.pt").unlink()
-    assert checkpoint.load(sweep / "1")["frames"] == 200
+    (sweep / "s1" / "checkpoints" / "last.pt").unlink()
+    assert checkpoint.load(sweep / "s1")["frames"] == 200
     rc, err = finish(start(sweep, *cmd, multirun=True))
     assert rc == 0, err[-2000:]
-    assert f"{sweep / '0'}: already trained 300 frames (collector.total_frames=300); nothing to do" in err
+    assert f"{sweep / 's0'}: already trained 300 frames (collector.total_frames=300); nothing to do" in err
     assert err.count("nothing to do") == 1
-    assert checkpoint.load(sweep / "1")["frames"] == 300
-    assert steps(sweep / "1", "loss/policy") == [100, 200, 300]
+    assert checkpoint.load(sweep / "s1")["frames"] == 300
+    assert steps(sweep / "s1", "loss/policy") == [100, 200, 300]
 
 
 # -- logs ----------------------------------------------------------------------------------

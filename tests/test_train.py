@@ -161,7 +161,7 @@ def test_command_line_single_run_and_multirun(tmp_path):
     sweep = tmp_path / "sweep"
     result = train("-m", *tiny, "seed=0,1", f"hydra.sweep.dir={sweep}")
     assert result.returncode == 0, result.stderr[-2000:]
-    for job in ("0", "1"):
+    for job in ("s0", "s1"):  # named by what differs (config.sweep_subdir)
         assert checkpoint.load(sweep / job)["frames"] == 200
 
 
