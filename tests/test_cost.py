@@ -117,6 +117,25 @@ def test_table_has_the_hand_computed_hours(tmp_path):
     assert "| fig4_offpolicy | 1 | 5,000,000 | 5,000,000 | 13.9 | 27.8 | 13.9 | 13.9 | 4 |" in done.stdout, done.stdout
 
 
+def test_with_no_rate_of_its_own_a_sweep_is_priced_at_the_committed_rates():
+    """No --rate, --runs or --measure: the rates committed in docs/results/cost_paper.md, said
+    where they come from, no ? cell; that page's own table comes out again."""
+    committed = cost.committed_rates()
+    assert len(committed) == 18 and committed[("fetch_sphere/sac/empowerment_icm",
+                                               "60 envs x 2 workers, 3,000-frame batches")].fps == 83
+    done = cli("--experiments", "fig3a_box,fig4_offpolicy")
+    assert done.returncode == 0, done.stderr
+    page = (ROOT / "docs" / "results" / "cost_paper.md").read_text()
+    for figure in ("fig3a_box", "fig4_offpolicy"):
+        row = next(line for line in done.stdout.splitlines() if line.startswith(f"| {figure} |"))
+        assert row in page and "?" not in row, row
+    assert "| fetch_sphere/sac/empowerment_icm | 60 envs x 2 workers, 3,000-frame batches | 83 | " \
+           "docs/results/cost_paper.md (measured on our 2 cores, 9,000 frames) |" in done.stdout
+    assert done.stderr.strip() == ("rates: the ones measured for this repository on 2 cores and committed in "
+                                   "docs/results/cost_paper.md (docs/results/cost.md: how); pass --rate, --runs or "
+                                   "--measure for your own machine")
+
+
 def hours_of(cell: str) -> float:
     cell = cell.strip()
     return float(cell.split()[0]) / 60 if cell.endswith("min") else float(cell.replace(",", ""))

@@ -17,7 +17,10 @@ job's collector layout (envs, workers, frames per batch):
 - from ``--measure FRAMES``: one job of each kind still without a rate, trained here for its
   first batch and warm-up (not timed) and then ``FRAMES`` more, rounded up to whole batches;
 - from ``--rate PATTERN=FPS`` (a shell pattern over kinds, ``'fetch_box/ppo/*=1280'``), which wins
-  over both; later patterns win over earlier ones.
+  over both; later patterns win over earlier ones;
+- with none of these, from the rates measured for this repository and committed with it:
+  the rate table of ``docs/results/cost_paper.md`` (written by this tool, ``--measure 9000``;
+  docs/results/cost.md says on what machine and how), named in the table and on stderr.
 
 The hours are training hours: collecting and updating, as ``perf/frames_per_s`` times them.
 Evaluation, checkpoints, start-up and requeues come on top, so every figure is a lower bound. A
@@ -56,6 +59,9 @@ from empower_rl.config import CONF_DIR, ConfigError, group_options, hydra_error,
 PAPER_FIGURES = ("fig3a_box", "fig3b_cylinder", "fig3c_sphere", "fig3d_pr2", "fig3e_pick_place", "fig4_offpolicy")
 SLURM = CONF_DIR / "hydra" / "launcher" / "slurm.yaml"
 RATE = "perf/frames_per_s"
+#: the rates measured here and committed: this tool's own table (``--measure 9000 --out`` it);
+#: in a clone only (a wheel has no docs/)
+COMMITTED = Path("docs") / "results" / "cost_paper.md"
 
 
 class CostError(ValueError):
@@ -168,6 +174,27 @@ def measure(job: Job, frames: int, root: Path) -> Rate:
     if rate is None:
         raise CostError(f"measuring {job.kind}: the run logged no {RATE} past frame {skip:,}")
     return Rate(rate.fps, f"measured here, {timed:,} frames")
+
+
+def committed_rates(path: Path | None = None) -> dict[tuple[str, str], Rate]:
+    """Each (kind, layout)'s rate in the "Rates" table of a page this tool wrote (``--out``):
+    by default :data:`COMMITTED` in the clone; {} where there is no such file."""
+    path = CONF_DIR.parent / COMMITTED if path is None else path
+    if not path.is_file():
+        return {}
+    text = path.read_text()
+    _, found, table = text.partition("Rates (training frames per second):")
+    rates = {}
+    for line in table.splitlines() if found else []:
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 4:
+            continue
+        try:
+            fps = float(cells[2].replace(",", ""))
+        except ValueError:
+            continue  # the header and its rule
+        rates[(cells[0], cells[1])] = Rate(fps, f"{COMMITTED} ({cells[3].replace('measured here', 'measured on our 2 cores')})")
+    return rates
 
 
 def parse_rates(items: Sequence[str]) -> list[tuple[str, Rate]]:
@@ -284,7 +311,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         kinds: dict[tuple[str, str], Job] = {}
         for job in (j for jobs in figures.values() for j in jobs):
             kinds.setdefault((job.kind, job.layout), job)  # the first job of each kind and layout
-        rates = {key: rate_of(job, measured, given) for key, job in kinds.items()}
+        # with no rate of the user's own, the committed ones (said on stderr below)
+        committed = committed_rates() if not (args.rate or args.runs or args.measure) else None
+        rates = {key: rate_of(job, measured, given) or (committed or {}).get(key) for key, job in kinds.items()}
         if args.measure:
             with tempfile.TemporaryDirectory(prefix="empower-rl-cost-") as root:
                 for key, job in kinds.items():
@@ -301,6 +330,11 @@ def main(argv: Sequence[str] | None = None) -> None:
         print(f"wrote {args.out}")
     else:
         print(text)
+    if committed:
+        print(f"rates: the ones measured for this repository on 2 cores and committed in {COMMITTED} "
+              "(docs/results/cost.md: how); pass --rate, --runs or --measure for your own machine", file=sys.stderr)
+    elif committed is not None:
+        print(f"no committed rates here ({COMMITTED} comes with a clone of the repository)", file=sys.stderr)
     missing = [f"{k} ({lay})" for (k, lay), r in rates.items() if r is None]
     if missing:
         print(f"no rate for {', '.join(missing)}: pass --rate KIND=FRAMES_PER_S, --measure FRAMES, "
