@@ -629,6 +629,23 @@ def _numbered_jobs_in(master: DictConfig) -> bool:
                                  for p in root.iterdir())
 
 
+#: the extra that installs each launcher plugin named in conf/hydra/launcher/
+LAUNCHER_EXTRAS = {"hydra_plugins.hydra_ray_launcher": "ray", "hydra_plugins.hydra_submitit_launcher": "slurm"}
+
+
+def check_launcher(job: DictConfig) -> None:
+    """The sweep's launcher plugin is installed (else Hydra fails with a traceback after
+    writing the sweep directory): one line naming the extra that installs it."""
+    import importlib.util
+
+    target = str(OmegaConf.select(job, "hydra.launcher._target_", default="") or "")
+    for package, extra in LAUNCHER_EXTRAS.items():
+        if target.startswith(package + ".") and importlib.util.find_spec(package) is None:
+            choice = _choice(job, "hydra/launcher") or target
+            raise ConfigError(f"hydra/launcher={choice}: its Hydra plugin ({package}) is not installed here; "
+                              f"pip install 'empower-rl[{extra}]' (in a clone: pip install -e '.[{extra}]')")
+
+
 def sweep_jobs(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> list[DictConfig]:
     """The config of each job that ``python train.py -m <overrides>`` launches, in launch
     order, composed as Hydra's basic sweeper composes them: an experiment's
@@ -756,6 +773,8 @@ def _preflight(args, overrides: list[str], conf_dir: Path) -> None:
         # Hydra writes the sweep directory before any job starts: check every job first
         seen: dict[Path, int] = {}
         for num, job in enumerate(sweep_jobs(overrides, conf_dir)):
+            if num == 0:
+                check_launcher(job)
             validate(job)
             job_dir = sweep_job_dir(job, num)
             if job_dir is not None and seen.setdefault(job_dir, num) != num:
