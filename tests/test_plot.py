@@ -221,6 +221,14 @@ def test_a_plot_summary_line_names_methods_and_files(sweep, tmp_path):
                                      f"wrote {tmp_path / 'f.png'}, {tmp_path / 'f.md'}")
 
 
+def test_without_out_the_figure_goes_next_to_the_runs(sweep, tmp_path, capsys):
+    plot.main([str(sweep), "--metric", "reward/extrinsic", "--metric", "train/contact_fraction"])
+    figure = sweep / "reward_extrinsic+train_contact_fraction.png"
+    assert figure.stat().st_size > 0 and f"wrote {figure}" in capsys.readouterr().out
+    plot.main([str(sweep / "0"), str(sweep / "2"), "--metric", "reward/extrinsic"])  # runs given one by one
+    assert (sweep / "reward_extrinsic.png").stat().st_size > 0  # in the directory holding them
+
+
 def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
     (tmp_path / "empty" / "0").mkdir(parents=True)
     make_run(tmp_path / "a" / "0", {"reward/extrinsic": [0.0] * 4})

@@ -26,6 +26,8 @@ def test_video_of_a_trained_run_writes_gifs_and_a_contact_sheet(make_cfg, tmp_pa
     assert (tmp_path / "out" / "tiny_ep1.gif").exists()
     sheet = iio.imread(tmp_path / "out" / "tiny_sheet.png")
     assert sheet.ndim == 3 and sheet.shape[0] > 100 and sheet.std() > 5
+    video.main([str(run_dir), "--episodes", "1", "--columns", "2", "--size", "32"])  # no --out: next to the run
+    assert (run_dir / "videos" / "policy_200_ep0.gif").exists() and (run_dir / "videos" / "policy_200_sheet.png").exists()
 
 
 @pytest.mark.parametrize("args,message", [

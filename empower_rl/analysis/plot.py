@@ -4,7 +4,8 @@
     python -m empower_rl.analysis.plot ~/runs/fig3e_pick_place --metric eval/success_rate --minmax --out fig3e.png
     python -m empower_rl.analysis.plot ~/runs/fig3a_box --metric eval/success_rate --per-run   # one row per seed too
 
-Arguments are run directories or folders holding them (a sweep, a folder of sweeps). Runs
+Arguments are run directories or folders holding them (a sweep, a folder of sweeps); the figure
+goes to ``--out``, else next to them (:func:`default_out`: ``<sweep>/reward_extrinsic.png``). Runs
 are grouped into methods by the Hydra choice that tells them apart (reward in Figure
 3(a)-(d), method in 3(e), algorithm in 4; ``--group-by`` names another choice or config
 key). Each method draws the mean over its seeds, a 95 % confidence interval (percentile
@@ -319,11 +320,22 @@ def draw(curves: dict[tuple[str, str], Curve], labels: Sequence[str], metrics: S
     plt.close(fig)
 
 
+def default_out(paths: Sequence[Path], metrics: Sequence[str]) -> Path:
+    """Where the figure goes without ``--out``: next to the runs, in the one directory given
+    (a run, a sweep) or in the deepest directory holding all those given; named by the metrics
+    (``reward/extrinsic`` -> ``reward_extrinsic.png``)."""
+    import os
+
+    where = Path(paths[0]) if len(paths) == 1 else Path(os.path.commonpath([Path(p).resolve() for p in paths]))
+    return where / ("+".join(m.replace("/", "_") for m in metrics) + ".png")
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("paths", nargs="+", type=Path, help="run directories, sweeps, or folders of them")
     parser.add_argument("--metric", action="append", required=True, help="a logged scalar, e.g. reward/extrinsic")
-    parser.add_argument("--out", type=Path, help="the figure (PNG, PDF, ...): one panel per metric")
+    parser.add_argument("--out", type=Path, help="the figure (PNG, PDF, ...): one panel per metric (default: "
+                        "<metrics>.png in the run or sweep directory given, or in the directory holding those given)")
     parser.add_argument("--table", type=Path, help="write the Markdown table here (else it is printed)")
     parser.add_argument("--minmax", action="store_true", help="dashed lowest and highest seed, as Figure 3(e)")
     parser.add_argument("--group-by", action="append", help="Hydra choice or config key naming the methods")
@@ -352,9 +364,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     if args.per_run:
         text += "\n\nPer run, last 10 % of its frames:\n\n" + per_run(methods, args.metric, args.max_frames)
     wrote = []
-    if args.out is not None:
-        draw(curves, list(methods), args.metric, args.out, minmax=args.minmax, title=title)
-        wrote.append(str(args.out))
+    out = args.out if args.out is not None else default_out(args.paths, args.metric)
+    draw(curves, list(methods), args.metric, out, minmax=args.minmax, title=title)
+    wrote.append(str(out))
     if args.table is not None:
         args.table.write_text(f"{title}: {', '.join(args.metric)}; mean [95 % CI] over seeds\n\n{text}\n")
         wrote.append(str(args.table))

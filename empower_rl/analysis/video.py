@@ -6,7 +6,8 @@ loads the run's last checkpoint (its networks and the config it was trained with
 policy by its mode (``ExplorationType.DETERMINISTIC``, as evaluation does) on the gymnasium
 class of the run's task with ``render_mode="rgb_array"`` (offscreen: ``MUJOCO_GL=egl``),
 ``--episodes`` episodes from reset seeds ``--seed``, ``--seed + 1``, ..., and writes
-``<out>_ep<i>.gif`` for each and ``<out>_sheet.png``: one row per episode, ``--columns``
+``<out>_ep<i>.gif`` for each and ``<out>_sheet.png`` (``--out`` by default
+``<run>/videos/policy_<frames>``, beside the run's evaluation GIFs): one row per episode, ``--columns``
 frames evenly spaced in time, each titled with its step, the object's height above rest and
 whether the fingers grasp it; the row says the episode's return.
 
@@ -84,7 +85,8 @@ def contact_sheet(rows: Sequence[tuple[list[np.ndarray], list[dict], float]], ou
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m empower_rl.analysis.video", description=__doc__.split("\n\n")[0])
     parser.add_argument("run", type=Path, help="a run directory with checkpoints/last.pt")
-    parser.add_argument("--out", type=Path, required=True, help="prefix of the files written (<out>_ep0.gif, <out>_sheet.png)")
+    parser.add_argument("--out", type=Path, default=None, help="prefix of the files written (<out>_ep0.gif, "
+                        "<out>_sheet.png; default: <run>/videos/policy_<frames>, beside its evaluation GIFs)")
     parser.add_argument("--episodes", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0, help="reset seed of the first episode")
     parser.add_argument("--columns", type=int, default=8, help="frames per episode on the contact sheet")
@@ -110,6 +112,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         raise SystemExit(2) from None
     import imageio.v3 as iio
 
+    if args.out is None:  # next to the run: its evaluation GIFs are in <run>/videos too
+        args.out = args.run / "videos" / f"policy_{frames_trained}"
     args.out.parent.mkdir(parents=True, exist_ok=True)
     played = [None] if skills is None else [args.skill] if args.skill is not None else list(range(skills))
     jobs = [(k, i) for k in played for i in range(args.episodes)]
