@@ -104,6 +104,16 @@ def test_runs_are_found_in_job_order_and_grouped_by_the_choice_that_differs(swee
     assert {k: len(v) for k, v in plot.group(runs, ["reward"]).items()} == {"none": 2, "icm": 2}
 
 
+def test_a_sweeps_runs_come_in_launch_order_whatever_their_directories_are_named(tmp_path):
+    for num, name in enumerate(("none-s0", "icm-s0", "disagreement-s0")):
+        run = make_run(tmp_path / "sweep" / name, {"reward/extrinsic": [0.0] * 4}, reward=name.split("-")[0])
+        hydra = OmegaConf.load(run / ".hydra" / "hydra.yaml")
+        hydra.hydra.mode, hydra.hydra.job = "MULTIRUN", {"num": num}
+        OmegaConf.save(hydra, run / ".hydra" / "hydra.yaml")
+    make_run(tmp_path / "sweep" / "by-hand", {"reward/extrinsic": [0.0] * 4})  # not a sweep's job: after them
+    assert [p.name for p in find_runs(tmp_path)] == ["none-s0", "icm-s0", "disagreement-s0", "by-hand"]
+
+
 def test_a_grid_of_two_choices_is_named_by_both_and_nothing_derived_from_them(tmp_path):
     """algorithm x reward, where neither alone splits the runs: both name the methods, and the
     choice Hydra derives from the algorithm (conf/config.yaml's debug/algorithm entry) does not."""

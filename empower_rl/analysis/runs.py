@@ -40,13 +40,34 @@ def metric_names(run_dir: Path) -> list[str]:
 
 
 def find_runs(path: Path) -> list[Path]:
-    """Run directories at or below ``path`` (a run, a sweep, or a folder of sweeps), in
-    natural order (sweep job ``2`` before ``10``)."""
+    """Run directories at or below ``path`` (a run, a sweep, or a folder of sweeps): a sweep's
+    jobs in launch order (``hydra.job.num``: the experiment's order, none, icm, ..., whatever
+    their directories are named), other runs after them in natural order (``2`` before ``10``)."""
     path = Path(path)
     found = {p.parent.parent for p in path.rglob("scalars") if p.is_dir() and p.parent.name == "csv"}
     if (path / "csv" / "scalars").is_dir():
         found.add(path)
-    return sorted(found, key=lambda p: [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", str(p))])
+
+    def natural(p: Path) -> list:
+        return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", str(p))]
+
+    def order(p: Path) -> tuple:
+        num = job_num(p)
+        return natural(p.parent), num is None, num or 0, natural(p)
+
+    return sorted(found, key=order)
+
+
+def job_num(run_dir: Path) -> int | None:
+    """The run's job number in its Hydra multirun (None for a single run, or without .hydra)."""
+    hydra_yaml = Path(run_dir) / ".hydra" / "hydra.yaml"
+    if not hydra_yaml.is_file():
+        return None
+    hydra = OmegaConf.load(hydra_yaml).get("hydra", {})
+    if OmegaConf.select(hydra, "mode", default=None) != "MULTIRUN":
+        return None
+    num = OmegaConf.select(hydra, "job.num", default=None, throw_on_missing=False)
+    return num if isinstance(num, int) else None
 
 
 @dataclass
