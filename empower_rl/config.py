@@ -13,38 +13,95 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
 from empower_rl.errors import ConfigError  # and from here: ``from empower_rl.config import ConfigError``
 
-CONF_DIR = Path(__file__).resolve().parent.parent / "conf"
+
+def _conf_dir() -> Path:
+    """Where the Hydra configs are: the copy a wheel ships inside the package
+    (``empower_rl/conf``, package data built from the top-level ``conf/``), else the clone's
+    top-level ``conf/`` (an editable install, or the source tree on the path). The top-level
+    ``conf/`` is the one copy kept in git (pyproject.toml maps it into the wheel)."""
+    package = Path(__file__).resolve().parent
+    shipped = package / "conf"
+    return shipped if (shipped / "config.yaml").is_file() else package.parent / "conf"
+
+
+#: the Hydra config directory of ``empower-rl`` / ``train.py`` (:func:`_conf_dir`)
+CONF_DIR = _conf_dir()
 
 
 LOGGER_MODES = ("offline", "online", "disabled")  # W&B's modes (logger.mode)
 
 
-def group_options(group: str, conf_dir: Path = CONF_DIR) -> list[str]:
-    return sorted(p.stem for p in (conf_dir / group).glob("*.yaml"))
+def config_dirs(searchpath: Iterable[str] = (), conf_dir: Path = CONF_DIR) -> list[Path]:
+    """``conf_dir`` and the directories ``hydra.searchpath`` adds to it (``file://<dir>``, a
+    plain path, or ``pkg://<package>``): where a user keeps config groups and options of their
+    own (README, "Your own configs"). Entries that name no directory here are left out."""
+    import importlib.util
+
+    dirs = [conf_dir]
+    for entry in searchpath:
+        scheme, sep, where = str(entry).partition("://")
+        if not sep:
+            scheme, where = "file", str(entry)
+        if scheme == "file":
+            path = Path(where).expanduser()
+        elif scheme == "pkg":
+            try:
+                spec = importlib.util.find_spec(where.replace("/", "."))
+            except (ImportError, ValueError):
+                spec = None
+            locations = list(spec.submodule_search_locations or []) if spec is not None else []
+            path = Path(locations[0]) if locations else None
+        else:
+            path = None
+        if path is not None and path.is_dir():
+            dirs.append(path)
+    return dirs
+
+
+def group_options(group: str, conf_dir: Path = CONF_DIR, *, searchpath: Iterable[str] = ()) -> list[str]:
+    """The options of config group ``group``: its YAML files in ``conf_dir`` and in the
+    ``searchpath`` directories (:func:`config_dirs`)."""
+    return sorted({p.stem for d in config_dirs(searchpath, conf_dir) for p in (d / group).glob("*.yaml")})
+
+
+def config_groups(conf_dir: Path = CONF_DIR, *, searchpath: Iterable[str] = ()) -> set[str]:
+    """The top-level config groups of ``conf_dir`` and of the ``searchpath`` directories."""
+    return {p.name for d in config_dirs(searchpath, conf_dir) for p in d.iterdir() if p.is_dir()}
+
+
+def searchpath_of(overrides: Iterable[str]) -> list[str]:
+    """The ``hydra.searchpath=[...]`` entries of a command line ([] without one)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    for override in OverridesParser.create().parse_overrides(list(overrides)):
+        if override.get_key_element() == "hydra.searchpath" and isinstance(override.value(), list):
+            return [str(v) for v in override.value()]
+    return []
 
 
 def check_group_choices(overrides: Iterable[str], conf_dir: Path = CONF_DIR) -> None:
-    """Reject ``group=option`` overrides (sweeps included) whose option has no file."""
+    """Reject ``group=option`` overrides (sweeps included) whose option has no file, in
+    ``conf_dir`` or in a directory that the command line's ``hydra.searchpath`` adds."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    groups = {p.name for p in conf_dir.iterdir() if p.is_dir()}
-    for override in OverridesParser.create().parse_overrides(list(overrides)):
+    overrides = list(overrides)
+    searchpath = searchpath_of(overrides)
+    groups = config_groups(conf_dir, searchpath=searchpath)
+    for override in OverridesParser.create().parse_overrides(overrides):
         group = override.key_or_group.lstrip("+~")
         if group not in groups or override.is_delete():
             continue
+        options = group_options(group, conf_dir, searchpath=searchpath)
         values = list(override.sweep_string_iterator()) if override.is_sweep_override() else [override.value()]
         for value in values:
             for option in value if isinstance(value, list) else [value]:
-                if str(option) not in group_options(group, conf_dir):
-                    raise ConfigError(
-                        f"{group}={option}: no such {group}; choose one of "
-                        f"{', '.join(group_options(group, conf_dir))}"
-                    )
+                if str(option) not in options:
+                    raise ConfigError(f"{group}={option}: no such {group}; choose one of {', '.join(options)}")
 
 
 @dataclass(frozen=True)
@@ -217,11 +274,22 @@ def check_top_level(cfg: DictConfig, conf_dir: Path = CONF_DIR) -> None:
     """Refuse a top-level key that nothing reads (``+sed=3``): the accepted ones are those
     of ``conf/config.yaml`` and the config groups."""
     primary = OmegaConf.load(conf_dir / "config.yaml")
-    groups = [p.name for p in conf_dir.iterdir() if p.is_dir()]
+    groups = sorted(config_groups(conf_dir, searchpath=_searchpath(cfg)))
     accepted = [k for k in primary if k not in ("defaults", "hydra")] + groups
     unknown = [k for k in cfg if k not in accepted and k != "hydra"]
     if unknown:
         raise ConfigError(f"{unknown[0]}: not a setting; the top-level settings are {', '.join(sorted(accepted))}")
+
+
+def _searchpath(cfg: DictConfig) -> list[str]:
+    """``hydra.searchpath`` of the run: from ``cfg``'s hydra node when composed with it
+    (preflight), else from the running Hydra app; [] outside Hydra."""
+    from hydra.core.hydra_config import HydraConfig
+
+    found = OmegaConf.select(cfg, "hydra.searchpath", default=None)
+    if found is None and HydraConfig.initialized():
+        found = HydraConfig.get().searchpath
+    return [str(v) for v in found or []]
 
 
 def check_device(device: Any) -> None:
@@ -465,8 +533,7 @@ def check_run_dir(run_dir: str | Path, resume: str | None) -> None:
 def check_sweep_dir(job: DictConfig, num: int) -> None:
     """With ``resume=null``, refuse a sweep whose job ``num`` would start over a run already
     in its directory (with ``resume=auto``, the default, a re-run of the same sweep into the
-    same ``hydra.sweep.dir`` continues unfinished jobs and skips finished ones); only the
-    default subdir is known."""
+    same ``hydra.sweep.dir`` continues unfinished jobs and skips finished ones)."""
     from empower_rl import checkpoint
 
     job_dir = sweep_job_dir(job, num)
@@ -481,10 +548,102 @@ def check_sweep_dir(job: DictConfig, num: int) -> None:
 
 
 def sweep_job_dir(job: DictConfig, num: int) -> Path | None:
-    """Where job ``num`` of a sweep writes, when the subdir is the default job number."""
-    if OmegaConf.to_container(job.hydra.sweep, resolve=False)["subdir"] != "${hydra.job.num}":
+    """Where job ``num`` of a sweep writes: ``hydra.sweep.dir`` / ``hydra.sweep.subdir`` as
+    the job will resolve them (the job number, or the names :func:`sweep_subdir` gives); None
+    when that needs what only the launched job knows (e.g. ``${hydra.job.id}``)."""
+    job = job.copy()
+    with open_dict(job.hydra.job):
+        job.hydra.job.num = num
+    try:
+        return Path(str(OmegaConf.select(job, "hydra.sweep.dir", throw_on_missing=True))) / str(
+            OmegaConf.select(job, "hydra.sweep.subdir", throw_on_missing=True))
+    except OmegaConfBaseException:
         return None
-    return Path(job.hydra.sweep.dir) / str(num)
+
+
+#: the subdir Hydra names a sweep's jobs by when nothing else is set: 0/, 1/, ...
+NUMBERED = "${hydra.job.num}"
+
+
+def sweep_subdir(argv: Sequence[str], conf_dir: Path = CONF_DIR) -> list[str]:
+    """``["hydra.sweep.subdir=..."]``: a multirun's job directories named by what tells the
+    jobs apart, as ``analysis.staged`` names them: the values of the keys the sweep varies
+    (the experiment's ``hydra.sweeper.params``, then the command line's sweeps), the seed last
+    as ``s<seed>`` (``experiment=fig3a_box seed=0``: ``none-s0``, ``icm-s0``, ...;
+    ``experiment=smoke seed=0,1``: ``s0``, ``s1``). ``[]`` (Hydra's ``0/``, ``1/``, ...) for a
+    single run, when the command line or the experiment sets ``hydra.sweep.subdir``, under
+    another sweeper, for a key these names cannot spell (``group@package``, a nested group),
+    and when ``hydra.sweep.dir`` already holds numbered jobs (a sweep started before the names
+    came in continues in them)."""
+    from hydra import initialize_config_dir
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra._internal.utils import get_args_parser
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+    from hydra.types import RunMode
+
+    try:
+        args = get_args_parser().parse_args(list(argv))
+    except SystemExit:
+        return []
+    if not args.multirun or args.cfg or args.info or args.help or args.hydra_help or args.shell_completion \
+            or args.config_name or args.config_path or args.config_dir or args.experimental_rerun:
+        return []
+    overrides = list(args.overrides)
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
+    except HydraException:
+        return []
+    if any(o.key_or_group == "hydra.sweep.subdir" for o in parsed):
+        return []
+    try:
+        with initialize_config_dir(str(conf_dir), version_base="1.3"):
+            master = GlobalHydra.instance().config_loader().load_configuration(
+                "config", overrides, run_mode=RunMode.MULTIRUN)
+    except (HydraException, OmegaConfBaseException):
+        return []  # preflight names what does not compose
+    sweeper = f"{BasicSweeper.__module__}.{BasicSweeper.__name__}"
+    if master.hydra.sweeper._target_ != sweeper or \
+            OmegaConf.to_container(master.hydra.sweep, resolve=False)["subdir"] != NUMBERED:
+        return []
+    keys = list(master.hydra.sweeper.params or {})
+    keys += [o.key_or_group for o in parsed if o.is_sweep_override() and o.key_or_group not in keys]
+    keys = [k for k in keys if k != "seed" and not k.startswith("hydra.")]
+    choices = master.hydra.runtime.choices
+    if any(o.package for o in parsed if o.key_or_group in keys) or any("/" in k or "@" in k for k in keys):
+        return []
+    if _numbered_jobs_in(master):
+        return []
+    parts = [f"${{hydra.runtime.choices.{k}}}" if k in choices else f"${{{k}}}" for k in keys]
+    return ["hydra.sweep.subdir=" + "-".join([*parts, "s${seed}"])]
+
+
+def _numbered_jobs_in(master: DictConfig) -> bool:
+    """Whether ``hydra.sweep.dir`` holds jobs of a sweep named ``0/``, ``1/``, ..."""
+    try:
+        root = Path(str(OmegaConf.select(master, "hydra.sweep.dir", throw_on_missing=True)))
+    except OmegaConfBaseException:
+        return False
+    return root.is_dir() and any(p.name.isdigit() and ((p / ".hydra").is_dir() or (p / "checkpoints").exists())
+                                 for p in root.iterdir())
+
+
+#: the extra that installs each launcher plugin named in conf/hydra/launcher/
+LAUNCHER_EXTRAS = {"hydra_plugins.hydra_ray_launcher": "ray", "hydra_plugins.hydra_submitit_launcher": "slurm"}
+
+
+def check_launcher(job: DictConfig) -> None:
+    """The sweep's launcher plugin is installed (else Hydra fails with a traceback after
+    writing the sweep directory): one line naming the extra that installs it."""
+    import importlib.util
+
+    target = str(OmegaConf.select(job, "hydra.launcher._target_", default="") or "")
+    for package, extra in LAUNCHER_EXTRAS.items():
+        if target.startswith(package + ".") and importlib.util.find_spec(package) is None:
+            choice = _choice(job, "hydra/launcher") or target
+            raise ConfigError(f"hydra/launcher={choice}: its Hydra plugin ({package}) is not installed here; "
+                              f"pip install 'empower-rl[{extra}]' (in a clone: pip install -e '.[{extra}]')")
 
 
 def sweep_jobs(overrides: Sequence[str], conf_dir: Path = CONF_DIR) -> list[DictConfig]:
@@ -612,12 +771,20 @@ def _preflight(args, overrides: list[str], conf_dir: Path) -> None:
         return  # another primary config than conf/config.yaml: Hydra composes it
     if args.multirun:
         # Hydra writes the sweep directory before any job starts: check every job first
+        seen: dict[Path, int] = {}
         for num, job in enumerate(sweep_jobs(overrides, conf_dir)):
+            if num == 0:
+                check_launcher(job)
             validate(job)
-            if (job_dir := sweep_job_dir(job, num)) is not None:
+            job_dir = sweep_job_dir(job, num)
+            if job_dir is not None and seen.setdefault(job_dir, num) != num:
+                raise ConfigError(f"hydra.sweep.subdir={OmegaConf.to_container(job.hydra.sweep)['subdir']}: jobs "
+                                  f"{seen[job_dir]} and {num} would both write to {job_dir}; name the jobs' "
+                                  "directories by a key that tells them apart (or by ${hydra.job.num})")
+            if job_dir is not None:
                 checkpoint.check_free(job_dir)
             check_sweep_dir(job, num)
-            if job.resume == RESUME_AUTO and (job_dir := sweep_job_dir(job, num)) is not None:
+            if job.resume == RESUME_AUTO and job_dir is not None:
                 check_resume(job, job_dir)
         return
     with initialize_config_dir(str(conf_dir), version_base="1.3"):

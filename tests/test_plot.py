@@ -104,6 +104,16 @@ def test_runs_are_found_in_job_order_and_grouped_by_the_choice_that_differs(swee
     assert {k: len(v) for k, v in plot.group(runs, ["reward"]).items()} == {"none": 2, "icm": 2}
 
 
+def test_a_sweeps_runs_come_in_launch_order_whatever_their_directories_are_named(tmp_path):
+    for num, name in enumerate(("none-s0", "icm-s0", "disagreement-s0")):
+        run = make_run(tmp_path / "sweep" / name, {"reward/extrinsic": [0.0] * 4}, reward=name.split("-")[0])
+        hydra = OmegaConf.load(run / ".hydra" / "hydra.yaml")
+        hydra.hydra.mode, hydra.hydra.job = "MULTIRUN", {"num": num}
+        OmegaConf.save(hydra, run / ".hydra" / "hydra.yaml")
+    make_run(tmp_path / "sweep" / "by-hand", {"reward/extrinsic": [0.0] * 4})  # not a sweep's job: after them
+    assert [p.name for p in find_runs(tmp_path)] == ["none-s0", "icm-s0", "disagreement-s0", "by-hand"]
+
+
 def test_a_grid_of_two_choices_is_named_by_both_and_nothing_derived_from_them(tmp_path):
     """algorithm x reward, where neither alone splits the runs: both name the methods, and the
     choice Hydra derives from the algorithm (conf/config.yaml's debug/algorithm entry) does not."""
@@ -220,6 +230,14 @@ def test_a_plot_summary_line_names_methods_and_files(sweep, tmp_path):
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == (f"fig3a_box: 4 runs in 2 methods by reward (none 2, icm 2); "
                                      f"wrote {tmp_path / 'f.png'}, {tmp_path / 'f.md'}")
+
+
+def test_without_out_the_figure_goes_next_to_the_runs(sweep, tmp_path, capsys):
+    plot.main([str(sweep), "--metric", "reward/extrinsic", "--metric", "train/contact_fraction"])
+    figure = sweep / "reward_extrinsic+train_contact_fraction.png"
+    assert figure.stat().st_size > 0 and f"wrote {figure}" in capsys.readouterr().out
+    plot.main([str(sweep / "0"), str(sweep / "2"), "--metric", "reward/extrinsic"])  # runs given one by one
+    assert (sweep / "reward_extrinsic.png").stat().st_size > 0  # in the directory holding them
 
 
 def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
