@@ -183,23 +183,50 @@ LOCK = ".lock"  # in the run directory: the training process's PID, under its ex
 def hold(run_dir: str | os.PathLike) -> Iterator[None]:
     """One training process per run directory: an exclusive ``flock`` on ``<run dir>/.lock``,
     which holds the holder's PID. The kernel drops the lock when the process ends, kill -9
-    included, so the lock of a killed run never blocks ``resume=auto``; the file stays (it is
-    never removed: a process that opened it just before would lock a file nobody else sees),
+    included, so the lock of a killed run never blocks ``resume=auto``; the file stays once
+    training began (only a refusal before training removes the file it created, still locked),
     and the next holder writes its own PID. A second process gets a one-line
     :class:`ConfigError` naming the holder's PID before it writes anything, instead of two runs
     interleaving their checkpoints and CSV rows (which happened by hand: a background run that
     ignored SIGINT kept writing while a second one started). The descriptor is not inherited
     by the collector's spawned workers, so they never hold it past the trainer."""
     path = Path(run_dir)
+    made_dir = not path.exists()
     path.mkdir(parents=True, exist_ok=True)
-    fd = os.open(path / LOCK, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+    made_lock = not (path / LOCK).exists()
+    fd = _open_locked(path)
     try:
-        _lock(fd, path)
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         yield
+    except ConfigError:
+        # refused before training (a bad pairing found while building): leave the directory as it
+        # was. The lock file goes while still locked; a process that opened it meanwhile finds the
+        # path no longer names its file and opens it again (see _open_locked).
+        if made_lock:
+            (path / LOCK).unlink(missing_ok=True)
+        if made_dir and not any(path.iterdir()):
+            path.rmdir()
+        raise
     finally:
         os.close(fd)  # releases the lock
+
+
+def _open_locked(path: Path) -> int:
+    """A descriptor of ``path/LOCK`` under this process's exclusive flock, or the one-line
+    refusal; retried when the file was removed between opening and locking it."""
+    while True:
+        fd = os.open(path / LOCK, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        try:
+            _lock(fd, path)
+            if os.path.samestat(os.fstat(fd), os.stat(path / LOCK)):
+                return fd
+        except FileNotFoundError:
+            pass  # removed after we locked it: open the new one
+        except BaseException:
+            os.close(fd)
+            raise
+        os.close(fd)
 
 
 def check_free(run_dir: str | os.PathLike) -> None:

@@ -149,6 +149,27 @@ def test_two_processes_never_train_in_one_run_dir(make_cfg, tmp_path):
     assert checkpoint.existing(tmp_path) is not None
 
 
+def test_a_refusal_inside_the_lock_leaves_the_run_dir_as_it_was(tmp_path):
+    """A ConfigError raised while building (after the lock was taken) removes the lock file and
+    the directory the lock made, and keeps a lock file and a directory that were there before."""
+    fresh = tmp_path / "fresh"
+    with pytest.raises(ConfigError, match="bad pairing"):
+        with checkpoint.hold(fresh):
+            assert (fresh / checkpoint.LOCK).exists()
+            raise ConfigError("bad pairing")
+    assert not fresh.exists()
+    with checkpoint.hold(tmp_path):
+        pass  # a run held it once: its lock file stays
+    with pytest.raises(ConfigError):
+        with checkpoint.hold(tmp_path):
+            raise ConfigError("bad pairing")
+    assert [p.name for p in tmp_path.iterdir()] == [checkpoint.LOCK]
+    with pytest.raises(RuntimeError):  # a crash while training leaves everything where it is
+        with checkpoint.hold(fresh):
+            raise RuntimeError("crash")
+    assert [p.name for p in fresh.iterdir()] == [checkpoint.LOCK]
+
+
 def test_command_line_single_run_and_multirun(tmp_path):
     tiny = [t for t in TINY if not t.startswith("logger")]
     single = tmp_path / "single"
