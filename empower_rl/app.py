@@ -46,12 +46,20 @@ def main(cfg: DictConfig) -> None:
         sys.exit(130)
 
 
-def cli() -> None:
-    """The console entry point: name a sweep's job directories by what differs between the
-    jobs (:func:`empower_rl.config.sweep_subdir`), check the command line, then run Hydra."""
+def refuse_bad_input(argv: list[str]) -> list[str]:
+    """Check the command line ``argv`` before Hydra writes anything: the overrides that name a
+    sweep's job directories by what differs between the jobs
+    (:func:`empower_rl.config.sweep_subdir`), to add to it, or exit with status 2 and one line
+    on stderr for bad input (:func:`empower_rl.config.preflight`). The tests call it in-process."""
     try:
-        sys.argv.extend(sweep_subdir(sys.argv[1:]))
-        preflight(sys.argv[1:])
+        extra = sweep_subdir(argv)
+        preflight([*argv, *extra])
     except ConfigError as err:
         fail(err)
+    return extra
+
+
+def cli() -> None:
+    """The console entry point: check the command line (:func:`refuse_bad_input`), then run Hydra."""
+    sys.argv.extend(refuse_bad_input(sys.argv[1:]))
     main()
