@@ -151,9 +151,12 @@ def test_measure_trains_one_job_of_a_kind_and_prices_it_at_its_rate():
     assert "measuring pr2_box/ppo/icm: 120 frames (40 not timed)" in done.stderr
     row = next(line for line in done.stdout.splitlines() if line.startswith("| pr2_box/ppo/icm |")).split("|")
     assert row[2].strip() == "4 envs x 1 worker, 40-frame batches" and row[4].strip() == "measured here, 80 frames"
-    fps = float(row[3].replace(",", ""))
+    fps = float(row[3].replace(",", ""))  # printed to the frame/s: the rate priced is within 0.5 of it
     figure = next(line for line in done.stdout.splitlines() if line.startswith("| fig3d_pr2 |")).split("|")
-    assert fps > 0 and hours_of(figure[5]) == pytest.approx(1_000_000 / fps / 3600, rel=0.01, abs=0.05)  # as printed
+    hours = hours_of(figure[5])
+    slack = 0.5 if hours >= 100 else 0.05  # hours_text prints whole hours from 100 h, tenths or minutes below
+    assert fps > 0 and 1_000_000 / (fps + 0.5) / 3600 - slack <= hours <= 1_000_000 / (fps - 0.5) / 3600 + slack, \
+        (fps, hours)  # under load the rate fell to 22 frames/s, where rounding it moves the hours by 2 %
 
 
 @pytest.mark.parametrize("args, message", [
