@@ -34,12 +34,64 @@ def isolated_rng():
     yield
 
 
+#: The marked tiers, left out of ``python -m pytest`` (the default tier: every test without one
+#: of these marks) and run by ``.ci/run`` with ``-m "slow or cli or survival or grid"``
+#: (README, Tests). A check leaves the default tier only for one of these.
+TIERS = {
+    "slow": "end to end in this process: tiny training runs and learning tests, over a few seconds each",
+    "cli": "starts python train.py or python -m empower_rl.analysis.* as a real process (exit status, stderr)",
+    "survival": "runs that are signalled, killed (-9), requeued or re-run, and dead collector workers",
+    "grid": "the rest of a grid (every task, seed, thread count): the default tier keeps one case per robot",
+}
+MARKED_TIERS = " or ".join(TIERS)  # the -m expression of .ci/run's pass over the marked tiers
+#: the tasks of the default tier, one per robot; the other tasks of a grid are marked ``grid``
+PER_ROBOT = ("EmpowerRL/FetchBox-v0", "EmpowerRL/PR2Box-v0")
+
+
+def grid(values, default=PER_ROBOT) -> list:
+    """``values`` as parameters, each not in ``default`` marked ``grid`` (same test ids)."""
+    return [v if v in default else pytest.param(v, marks=pytest.mark.grid) for v in values]
+
+
 def pytest_addoption(parser):
     parser.addoption("--reverse", action="store_true",
                      help="run the collected tests in reverse order (an isolation check)")
 
 
+def pytest_configure(config):
+    for name, what in TIERS.items():
+        config.addinivalue_line("markers", f"{name}: tier: {what} (not run by default; -m {name})")
+
+
+def pytest_report_header(config):
+    if not config.option.markexpr:
+        return f"default tier: the tests without a tier mark ({', '.join(TIERS)}: -m \"{MARKED_TIERS}\")"
+    return None
+
+
+def _named(config) -> list[str]:
+    """The node ids named on the command line (``path::test``), relative to the rootdir."""
+    named = []
+    for arg in config.args:
+        path, sep, rest = arg.partition("::")
+        full = (config.invocation_params.dir / path).resolve()
+        if sep and full.is_relative_to(config.rootpath):
+            named.append(f"{full.relative_to(config.rootpath).as_posix()}::{rest}")
+    return named
+
+
 def pytest_collection_modifyitems(config, items):
+    """Without ``-m``, the marked tiers are deselected, except a test named by its node id."""
+    if not config.option.markexpr:
+        named = _named(config)
+        keep, drop = [], []
+        for item in items:
+            tiered = any(item.get_closest_marker(name) for name in TIERS)
+            explicit = any(item.nodeid == n or item.nodeid.startswith((f"{n}[", f"{n}::")) for n in named)
+            (drop if tiered and not explicit else keep).append(item)
+        if drop:
+            config.hook.pytest_deselected(items=drop)
+            items[:] = keep
     if config.getoption("--reverse"):
         items.reverse()
 

@@ -22,6 +22,8 @@ from empower_rl.batched import BATCHED_TASKS
 from empower_rl.envs import make_env
 from envs.scripted import FetchLiftController, PR2LiftController
 
+from .conftest import grid
+
 LIFT_KEYS = ["is_success", "object_height", "grasp", "contact", "grip_pos"]
 INFO_KEYS = {t: (["is_success", "object_height", "grasp", "contact", "grip_pos"] if "PickAndPlace" in t else LIFT_KEYS) for t in BATCHED_TASKS}
 INFO_KEYS["EmpowerRL/PR2Box-v0"] = [*LIFT_KEYS, "contact_left", "contact_right"]
@@ -69,8 +71,13 @@ def _actions(td, controllers, rng) -> torch.Tensor:
     return torch.as_tensor(np.stack(acts), dtype=torch.float32)
 
 
-@pytest.mark.parametrize("task", BATCHED_TASKS)
-@pytest.mark.parametrize("threads", [1, 2])
+#: the default tier's cases: each robot, each thread count (one env at a time, or a pool); the rest: -m grid
+PER_ROBOT_THREADS = {("EmpowerRL/FetchBox-v0", 2), ("EmpowerRL/PR2Box-v0", 1)}
+
+
+@pytest.mark.parametrize("threads,task", [
+    pytest.param(threads, task, marks=() if (task, threads) in PER_ROBOT_THREADS else pytest.mark.grid)
+    for threads in (1, 2) for task in BATCHED_TASKS])
 def test_batched_backend_equals_gymnasium_step_for_step(task, threads):
     gym_env = make_env(_cfg(task, "gymnasium"), num_envs=N, seed=11)
     bat_env = make_env(_cfg(task, "batched", threads=threads), num_envs=N, seed=11)
@@ -108,7 +115,7 @@ def test_batched_backend_equals_gymnasium_step_for_step(task, threads):
         bat_env.close()
 
 
-@pytest.mark.parametrize("task", [t for t in BATCHED_TASKS if "PickAndPlace" not in t])
+@pytest.mark.parametrize("task", grid([t for t in BATCHED_TASKS if "PickAndPlace" not in t]))
 def test_scripted_lift_earns_reward_on_the_batched_backend(task):
     """As tests/envs/test_tasks.py's scripted test, on the batched backend: every episode of
     the grasp-and-lift controller earns reward (reset seeds 0-2 there; env seeds 0-2 here)."""

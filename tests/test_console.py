@@ -52,6 +52,7 @@ def test_importing_the_library_and_the_task_suite_prints_nothing():
 
 
 @pytest.mark.slow
+@pytest.mark.cli
 def test_a_run_prints_its_name_and_directory_then_the_bar_and_an_actionable_warning_only(tmp_path):
     """A tiny run with W&B offline (W&B's own variables unset, as a new user has them) and a
     budget that is not whole batches: stderr is the run's line, TorchRL's warning about the

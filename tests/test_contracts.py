@@ -13,7 +13,7 @@ from empower_rl.config import ENV_SETTINGS, group_options, sweep_jobs, validate
 from empower_rl.envs import make_env, probe_specs
 from empower_rl.train import build
 
-from .conftest import CONF, TINY
+from .conftest import CONF, TINY, grid
 
 ENVS = group_options("env")
 EXPERIMENTS = group_options("experiment")
@@ -24,7 +24,7 @@ T = 20  # steps of the batch-path rollout
 # -- env files ------------------------------------------------------------------------
 
 @pytest.mark.parametrize("experiment", [None, *EXPERIMENTS], ids=str)
-@pytest.mark.parametrize("env", ENVS)
+@pytest.mark.parametrize("env", grid(ENVS, default=("fetch_box", "pr2_box")))  # the rest: -m grid
 def test_every_env_setting_is_one_the_code_reads(make_cfg, env, experiment):
     """config.ENV_SETTINGS lists what the code reads of an env; a key beyond it in a composed
     env (under any experiment) would be read by nothing, and validate refuses it."""

@@ -142,6 +142,7 @@ def hours_of(cell: str) -> float:
 
 
 @pytest.mark.slow
+@pytest.mark.cli
 def test_measure_trains_one_job_of_a_kind_and_prices_it_at_its_rate():
     # 60 frames asked on 40-frame batches: rounded up to 80 timed, after the first batch
     done = cli("--experiments", "fig3d_pr2", "--measure", "60", "--", "reward=icm", "seed=0",

@@ -68,6 +68,7 @@ def test_same_seed_same_batches_and_weights_another_seed_another_run(make_cfg, t
 
 
 @pytest.mark.slow
+@pytest.mark.cli
 def test_same_seed_same_weights_across_processes_and_hash_seeds(tmp_path):
     """Two ``python train.py`` processes with different ``PYTHONHASHSEED``: nothing (set
     order, dict of str hashes, import order) leaks into the run."""

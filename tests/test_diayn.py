@@ -19,6 +19,8 @@ from empower_rl.envs import make_env
 from empower_rl.rewards.base import MissingKeyError
 from empower_rl.rewards.diayn import SKILL, DIAYNReward, skill_primer
 
+from .conftest import grid
+
 K = 5
 
 
@@ -78,7 +80,7 @@ def _data(separable: bool, n: int = 2000, seed: int = 0) -> tuple[TensorDict, Co
     return td, spec
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", grid([0, 1, 2], default=(0,)))  # seeds 1, 2: -m grid
 def test_the_discriminator_tells_skills_apart_only_where_their_states_differ(seed):
     """Measured over seeds 0-2 (100 full-batch steps, lr 3e-3), mean reward on held-out samples:
     separable data 0.99-1.02 nats (log 5 = 1.61 is perfect; training samples 1.03-1.04), data

@@ -135,6 +135,7 @@ def test_each_algorithm_of_a_figure_trains_at_a_tiny_budget(figure, tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.cli
 def test_a_figure_sweep_from_the_command_line_plots(tmp_path):
     sweep = tmp_path / "fig3a_box"
     result = train("-m", "experiment=fig3a_box", "reward=none,icm", "seed=0", *TINY,

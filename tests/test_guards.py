@@ -87,6 +87,7 @@ def test_an_env_returning_nan_is_stopped_at_that_step():
 
 
 @pytest.mark.slow
+@pytest.mark.cli
 def test_a_nan_observation_stops_the_run_naming_key_and_frame_and_keeps_the_last_checkpoint(tmp_path):
     """The test-only task (tests/nan_env.py) writes NaN into ``observation`` at its 80th step,
     mid-episode in the second 50-step batch: the run stops at that step with one line (exit

@@ -50,6 +50,7 @@ def build_wheel(tmp_path: Path) -> Path:
 
 
 @pytest.mark.slow
+@pytest.mark.cli
 def test_a_wheel_installed_in_a_fresh_venv_runs_the_smoke_experiment_outside_the_clone(tmp_path):
     """Build the wheel, install it (alone, --no-deps) in a new venv whose other packages come
     from this environment's site-packages (a .pth: its own .pth files, the editable install's

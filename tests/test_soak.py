@@ -64,6 +64,7 @@ def test_the_run_gets_a_directory_and_a_budget_unless_the_overrides_say(tmp_path
 
 
 @pytest.mark.slow
+@pytest.mark.cli
 def test_a_short_soak_prints_positive_samples_and_a_slope(tmp_path):
     tiny = ["logger=csv", "reward=icm", "collector.num_envs=2", "collector.num_workers=2",
             "collector.frames_per_batch=100", "algorithm.epochs=1", "algorithm.minibatch_size=50",
@@ -82,6 +83,7 @@ def test_a_short_soak_prints_positive_samples_and_a_slope(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.survival
 def test_sigterm_to_the_soak_stops_its_run_too(tmp_path):
     """A soak started in the background (where SIGINT is ignored) is stopped with SIGTERM: it
     stops its run with a checkpoint instead of leaving it training alone in its directory."""

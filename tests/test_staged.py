@@ -42,6 +42,7 @@ def test_status_of_a_sweep_not_started_runs_nothing(tmp_path, capsys):
 
 
 @pytest.mark.slow
+@pytest.mark.cli  # each stage of each job is a python train.py process
 def test_stages_resume_each_job_in_place_and_a_rerun_skips_finished_ones(tmp_path, capsys):
     args = ["smoke", "--root", str(tmp_path), "--stages", "400,800", "--seeds", "0,1", "--parallel", "2",
             "--", "logger=csv", "progress=false", "collector.frames_per_batch=400"]

@@ -140,6 +140,7 @@ def test_a_state_that_does_not_fit_is_refused_in_one_line_before_anything_is_loa
 
 
 @pytest.mark.slow
+@pytest.mark.cli
 def test_resuming_a_checkpoint_of_an_older_module_layout_is_one_line_and_changes_nothing(tmp_path):
     # another config is refused by its recorded run kind (config.check_resume); an older
     # version's reward with other buffer names (same config) only by its state's keys
@@ -191,6 +192,7 @@ def test_checkpoint_clock(monkeypatch):
 
 
 @pytest.mark.slow
+@pytest.mark.survival
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGUSR1])
 def test_a_stop_signal_checkpoints_and_a_rerun_finishes_the_frames(tmp_path, sig):
     run_dir, total = tmp_path / "run", 1500
@@ -212,6 +214,7 @@ def test_a_stop_signal_checkpoints_and_a_rerun_finishes_the_frames(tmp_path, sig
 
 
 @pytest.mark.slow
+@pytest.mark.survival
 def test_a_second_signal_exits_at_once(tmp_path):
     run_dir = tmp_path / "run"
     # 2,000-frame batches take seconds: the second signal lands while the first waits for the
@@ -231,6 +234,7 @@ def test_a_second_signal_exits_at_once(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.survival
 def test_kill_9_loses_at_most_one_checkpoint_period(tmp_path):
     run_dir, total, period = tmp_path / "run", 1500, 300
     cmd = (f"collector.total_frames={total}", f"checkpoint_every_frames={period}")
@@ -247,6 +251,7 @@ def test_kill_9_loses_at_most_one_checkpoint_period(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.survival
 def test_a_live_run_refuses_a_second_naming_its_pid_and_its_kill_9_frees_the_dir(tmp_path):
     """One writer per run directory: a second start in the dir of a live run (here in the
     background, SIGINT ignored, as a script starts it) is refused in one line naming the
@@ -283,6 +288,7 @@ def test_a_live_run_refuses_a_second_naming_its_pid_and_its_kill_9_frees_the_dir
 
 
 @pytest.mark.slow
+@pytest.mark.survival
 @pytest.mark.parametrize("how,code", [("kill", "-9"), ("raise", "1")])
 def test_a_dead_worker_stops_the_run_with_one_line(tmp_path, how, code):
     run_dir = tmp_path / "run"
@@ -318,6 +324,7 @@ def _submitit_task(folder: Path) -> int | None:
 
 
 @pytest.mark.slow
+@pytest.mark.survival
 def test_submitit_local_requeues_a_signalled_job_which_finishes_in_place(tmp_path):
     sweep, total = tmp_path / "sweep", 1200
     proc = start(sweep, "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=20",
@@ -337,6 +344,7 @@ def test_submitit_local_requeues_a_signalled_job_which_finishes_in_place(tmp_pat
 
 
 @pytest.mark.slow
+@pytest.mark.survival
 def test_a_sweep_rerun_skips_finished_jobs_and_continues_interrupted_ones(tmp_path):
     sweep = tmp_path / "sweep"
     cmd = ("seed=0,1", f"hydra.sweep.dir={sweep}", "collector.total_frames=300", "checkpoint_every_frames=100")

@@ -132,6 +132,7 @@ def test_existing_run_is_never_overwritten(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.cli
 def test_two_processes_never_train_in_one_run_dir(make_cfg, tmp_path):
     """While one process trains in a run dir (the lock is held), a second start there is
     refused in one line naming the holder's PID, before it writes anything; once the first
@@ -149,6 +150,7 @@ def test_two_processes_never_train_in_one_run_dir(make_cfg, tmp_path):
     assert checkpoint.existing(tmp_path) is not None
 
 
+@pytest.mark.cli
 def test_command_line_single_run_and_multirun(tmp_path):
     tiny = [t for t in TINY if not t.startswith("logger")]
     single = tmp_path / "single"
@@ -173,6 +175,10 @@ def test_hydra_flags_reach_hydra_and_options_are_still_checked(tmp_path):
     preflight(["--info", f"hydra.run.dir={tmp_path}"])
     with pytest.raises(ConfigError, match="experiment=figure9: no such experiment"):
         preflight(["--cfg", "job", "experiment=figure9"])
+
+
+@pytest.mark.cli
+def test_cfg_job_prints_the_composed_config():
     result = train("--cfg", "job", "experiment=figure3e_her")
     assert result.returncode == 0, result.stderr[-2000:]
     assert "frames_per_batch: 3000" in result.stdout and "DDPGHER" in result.stdout

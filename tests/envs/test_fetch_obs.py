@@ -8,10 +8,12 @@ from gymnasium_robotics.envs.fetch.fetch_env import MujocoFetchEnv
 
 import envs
 
+from ..conftest import grid
+
 FETCH_IDS = [t for t in sorted(envs.TASKS) if "Fetch" in t]
 
 
-@pytest.mark.parametrize("task", FETCH_IDS)
+@pytest.mark.parametrize("task", grid(FETCH_IDS))  # FetchBox by default; the rest: -m grid
 def test_fast_fetch_observation_matches_upstream(task):
     env = envs.make(task)
     env.reset(seed=0)

@@ -10,6 +10,8 @@ import pytest
 import envs
 from envs.scripted import scripted_policy
 
+from ..conftest import grid
+
 TASK_IDS = sorted(envs.TASKS)
 LIFT_IDS = [t for t in TASK_IDS if "PickAndPlace" not in t]
 INFO_KEYS = ("object_height", "grasp", "is_success")
@@ -26,7 +28,7 @@ def _away_action(env) -> np.ndarray:
     return action
 
 
-@pytest.fixture(params=TASK_IDS)
+@pytest.fixture(params=grid(TASK_IDS))  # FetchBox and PR2Box by default; the rest: -m grid
 def task_env(request):
     env = envs.make(request.param)
     yield request.param, env
@@ -108,7 +110,7 @@ def test_torchrl_check_env_specs_with_the_configured_info_keys(task_env):
         env.close()
 
 
-@pytest.mark.parametrize("task", TASK_IDS)
+@pytest.mark.parametrize("task", grid(TASK_IDS))
 def test_gymnasium_and_stable_baselines3_env_checkers_pass(task):
     """Peers check an env with these before training on it (issue 10: SB3 took the lifting
     tasks for goal envs, PickAndPlace returned a numpy reward, PR2 reset kept history)."""
@@ -217,7 +219,7 @@ def test_rgb_array_renders_offscreen(task_env):
     assert frame.std() > 5, f"{task}: blank frame"
 
 
-@pytest.mark.parametrize("task", LIFT_IDS)
+@pytest.mark.parametrize("task", grid(LIFT_IDS))
 def test_scripted_grasp_and_lift_earns_reward(task):
     """Measured (issue 10) over reset seeds 0-19: every episode earned reward; the least
     returns were FetchBox 195.6, FetchCylinder 1,974.6, FetchSphere 196.8, PR2Box 730.5."""
@@ -236,7 +238,7 @@ def test_scripted_grasp_and_lift_earns_reward(task):
         env.close()
 
 
-@pytest.mark.parametrize("task", LIFT_IDS)
+@pytest.mark.parametrize("task", grid(LIFT_IDS))
 def test_random_policy_rarely_earns_reward(task):
     """Measured (issue 10) over 50 episodes (reset seeds 0-49, action seeds 0-4 per block of
     ten): no random episode of any lifting task earned reward."""
