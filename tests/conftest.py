@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 import random
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -21,16 +23,21 @@ ROOT = Path(__file__).resolve().parent.parent
 CONF = ROOT / "conf"
 
 
+def reset_global_state() -> None:
+    """``random``, ``numpy`` and ``torch`` seeded with 0, and one torch thread."""
+    random.seed(0)
+    np.random.seed(0)
+    torch.manual_seed(0)
+    torch.set_num_threads(THREADS)
+
+
 @pytest.fixture(autouse=True)
 def isolated_rng():
     """Every test starts from the same global state, whatever ran before it: ``random``,
     ``numpy`` and ``torch`` seeded with 0 and one torch thread. A test's outcome then
     depends on its own code only, in any order (``--reverse``, ``-p randomly``), alone
     or in the full suite (issue 10: a learning test scored differently in the suite)."""
-    random.seed(0)
-    np.random.seed(0)
-    torch.manual_seed(0)
-    torch.set_num_threads(THREADS)
+    reset_global_state()
     yield
 
 
@@ -111,3 +118,38 @@ def make_cfg():
 # (conf/debug/tiny.yaml: 2 workers x 1 env, 2 batches of 50 frames, checkpoints at 100 and 200,
 # an evaluation at 200), logged to CSV only
 TINY = ("debug=tiny", "logger=csv", "progress=false")
+
+
+def _digest(run_dir: Path) -> dict[str, str]:
+    return {p.relative_to(run_dir).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(run_dir.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="session")
+def tiny_run_and_metrics(tmp_path_factory) -> tuple[Path, dict]:
+    """One finished ``debug=tiny`` run of the defaults (ppo, empowerment_icm, fetch_box, seed 0)
+    and the metrics ``run`` returned, trained once per session for the tests that only read a
+    finished run. A test that changes a run works on a copy (``copy_run``); the files are
+    compared at the end of the session."""
+    from empower_rl.train import run
+
+    run_dir = tmp_path_factory.mktemp("tiny_run")
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cfg = compose("config", overrides=list(TINY))
+    reset_global_state()  # set up before any test's own reset: the same state in any order
+    metrics = run(cfg, run_dir=run_dir)
+    before = _digest(run_dir)
+    yield run_dir, metrics
+    assert _digest(run_dir) == before, f"a test changed the shared tiny run {run_dir}: copy it (copy_run)"
+
+
+@pytest.fixture
+def tiny_run(tiny_run_and_metrics) -> Path:
+    """The session's tiny run directory (``tiny_run_and_metrics``): read it, never write it."""
+    return tiny_run_and_metrics[0]
+
+
+def copy_run(run_dir: Path, to: Path) -> Path:
+    """A copy of ``run_dir`` at ``to``, for a test that damages, resumes or extends it."""
+    shutil.copytree(run_dir, to)
+    return to

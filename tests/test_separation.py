@@ -6,9 +6,6 @@ import pytest
 import torch
 
 from empower_rl.analysis import separation
-from empower_rl.train import run
-
-from .conftest import TINY
 
 
 def test_auc_counts_pairs_and_ties():
@@ -19,10 +16,9 @@ def test_auc_counts_pairs_and_ties():
     assert separation.auc(torch.tensor([]), torch.tensor([1.0])) != separation.auc(torch.tensor([]), torch.tensor([1.0]))
 
 
-@pytest.mark.slow
-def test_report_on_a_tiny_empowerment_icm_run(make_cfg, tmp_path, capsys):
-    run(make_cfg(*TINY), run_dir=tmp_path)  # the default reward: empowerment_icm
-    assert separation.main([str(tmp_path), "--episodes", "2", "--scripted", "1", "--per-step"]) == 0
+def test_report_on_a_tiny_empowerment_icm_run(tiny_run, capsys):
+    # the session's tiny run (tests/conftest.py): the default reward, empowerment_icm
+    assert separation.main([str(tiny_run), "--episodes", "2", "--scripted", "1", "--per-step"]) == 0
     out = capsys.readouterr().out
     assert "at 200 frames (fetch_box)" in out
     for name in ("icm", "empowerment", "w_icm", "scripted lift (n=", "r_i (mixed)", "std, still"):

@@ -18,7 +18,7 @@ from empower_rl import checkpoint
 from empower_rl.config import ConfigError
 from empower_rl.train import Clock, run
 
-from .conftest import ROOT, TINY
+from .conftest import ROOT, TINY, copy_run
 
 # a small run that a signal can catch mid-way: 100 frames a batch, no evaluation
 BASE = ("logger=csv", "progress=false", "reward=icm", "collector.num_envs=2", "collector.num_workers=2",
@@ -162,15 +162,15 @@ def test_resuming_a_checkpoint_of_an_older_module_layout_is_one_line_and_changes
 
 
 @pytest.mark.slow
-def test_a_truncated_last_checkpoint_resumes_from_the_one_before(make_cfg, tmp_path):
-    run(make_cfg(*TINY), run_dir=tmp_path)  # checkpoints at 100 (previous.pt) and 200 (last.pt)
-    last = tmp_path / "checkpoints" / "last.pt"
+def test_a_truncated_last_checkpoint_resumes_from_the_one_before(make_cfg, tmp_path, tiny_run):
+    run_dir = copy_run(tiny_run, tmp_path / "run")  # checkpoints at 100 (previous.pt) and 200 (last.pt)
+    last = run_dir / "checkpoints" / "last.pt"
     last.write_bytes(last.read_bytes()[:1000])
     with pytest.warns(UserWarning, match=r"using previous.pt \(frame 100\)"):
-        run(make_cfg(*TINY, "collector.total_frames=300"), run_dir=tmp_path)  # resume=auto
-    assert checkpoint.load(tmp_path)["frames"] == 300
+        run(make_cfg(*TINY, "collector.total_frames=300"), run_dir=run_dir)  # resume=auto
+    assert checkpoint.load(run_dir)["frames"] == 300
     # the row of frame 200 from the first attempt was dropped and written again: one axis
-    assert [s for s in steps(tmp_path, "loss/policy")] == [100, 200, 300]
+    assert [s for s in steps(run_dir, "loss/policy")] == [100, 200, 300]
 
 
 def test_checkpoint_clock(monkeypatch):

@@ -23,23 +23,21 @@ def scalars(run_dir: Path, name: str) -> list[tuple[int, float]]:
     return [(int(s), float(v)) for s, v in (r.split(",") for r in rows)]
 
 
-@pytest.mark.slow
-def test_tiny_run_trains_logs_and_checkpoints(make_cfg, tmp_path):
-    metrics = run(make_cfg(*TINY), run_dir=tmp_path)
+def test_tiny_run_trains_logs_and_checkpoints(tiny_run_and_metrics):
+    tiny_run, metrics = tiny_run_and_metrics  # tests/conftest.py: one tiny run per session
     assert metrics["perf/frames_per_s"] > 0
     assert 0.0 <= metrics["eval/success_rate"] <= 1.0  # the last batch always evaluates
-    assert [s for s, _ in scalars(tmp_path, "eval/episode_return")] == [200]
-    assert [s for s, _ in scalars(tmp_path, "loss/policy")] == [100, 200]
-    state = checkpoint.load(tmp_path)
+    assert [s for s, _ in scalars(tiny_run, "eval/episode_return")] == [200]
+    assert [s for s, _ in scalars(tiny_run, "loss/policy")] == [100, 200]
+    state = checkpoint.load(tiny_run)
     assert state["frames"] == 200
     assert {"algorithm", "reward", "rng", "config"} <= state.keys()
     assert any(k.startswith("policy") for k in state["algorithm"])
 
 
 @pytest.mark.slow
-def test_resume_continues_from_the_checkpoint_frame_counter(make_cfg, tmp_path):
-    first = tmp_path / "first"
-    run(make_cfg(*TINY), run_dir=first)
+def test_resume_continues_from_the_checkpoint_frame_counter(make_cfg, tmp_path, tiny_run):
+    first = tiny_run  # resume= reads it; the resumed run writes its own directory
     saved = checkpoint.load(first)
     resumed = tmp_path / "resumed"
     run(make_cfg(*TINY, "collector.total_frames=400", f"resume={first}"), run_dir=resumed)
@@ -86,10 +84,9 @@ def test_interrupted_run_keeps_a_checkpoint_and_resumes_in_place(make_cfg, tmp_p
 
 
 @pytest.mark.slow
-def test_same_seed_same_run(make_cfg, tmp_path):
-    a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
-    run(make_cfg(*TINY, "seed=3"), run_dir=a)
-    run(make_cfg(*TINY, "seed=3"), run_dir=b)
+def test_same_seed_same_run(make_cfg, tmp_path, tiny_run):
+    a, b, c = tiny_run, tmp_path / "b", tmp_path / "c"  # a: seed 0, trained earlier in the session
+    run(make_cfg(*TINY, "seed=0"), run_dir=b)
     run(make_cfg(*TINY, "seed=4"), run_dir=c)
     wa, wb, wc = (checkpoint.load(d)["algorithm"] for d in (a, b, c))
     assert all(torch.equal(wa[k], wb[k]) for k in wa if isinstance(wa[k], torch.Tensor))
