@@ -153,3 +153,17 @@ def copy_run(run_dir: Path, to: Path) -> Path:
     """A copy of ``run_dir`` at ``to``, for a test that damages, resumes or extends it."""
     shutil.copytree(run_dir, to)
     return to
+
+
+def refused(entry, argv: list[str], capsys) -> str:
+    """Call a command-line entry in this process on bad input, ``entry(argv)``: it must exit
+    with status 2, one line on stderr (returned) starting ``error: ``, nothing on stdout."""
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_:
+        entry(argv)
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert exit_.value.code == 2, (exit_.value.code, err[-2000:])
+    assert len(lines) == 1 and lines[0].startswith("error: "), err[-2000:]
+    assert out == "", out[-2000:]
+    return lines[0]

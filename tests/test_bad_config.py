@@ -1,16 +1,14 @@
 """Bad input, names and values, gets one line naming the key, and nothing is written.
 
-One table (docs/bad_input.md lists the same refusals): every row runs through
-``config.preflight`` in this process, and the rows marked ``cli`` also through
-``python train.py`` in a subprocess (exit status 2, one line on stderr, no run directory).
-A second test holds the other side: every shipped config passes, and every numeric
-setting in ``conf/`` has a value rule.
+One table (docs/bad_input.md lists the same refusals): every row runs through the command
+line's refusal in this process (``app.refuse_bad_input``: ``config.preflight``, then exit
+status 2 and one line on stderr, no run directory); tests/test_cli.py starts ``python
+train.py`` on one of them. A second test holds the other side: every shipped config passes,
+and every numeric setting in ``conf/`` has a value rule.
 """
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -19,83 +17,84 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from empower_rl import checkpoint
+from empower_rl.app import refuse_bad_input
 from empower_rl.config import ConfigError, group_options, preflight, rule_for, settings, validate
 
-from .conftest import CONF, ROOT
+from .conftest import CONF, ROOT, refused
 
 NO_CUDA = pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")
 SAC, HER = "algorithm=sac", ("algorithm=ddpg_her", "env=fetch_pick_place", "reward=none")
 
-# (overrides, text the one line must contain, through the CLI too); {saved} is a run
+# (overrides, text the one line must contain); {saved} is a run
 # directory whose checkpoint was trained with the defaults (ppo, empowerment_icm, fetch_box)
 TABLE = [
     # an unknown option of each group
-    (["env=fetch_bx"], "env=fetch_bx: no such env; choose one of", True),
-    (["algorithm=dqn"], "algorithm=dqn: no such algorithm; choose one of", False),
-    (["reward=curiosity"], "reward=curiosity: no such reward; choose one of", False),
-    (["bound=mine"], "bound=mine: no such bound; choose one of", False),
-    (["logger=mlflow"], "logger=mlflow: no such logger; choose one of", False),
-    (["collector=fast"], "collector=fast: no such collector; choose one of", False),
-    (["experiment=figure9"], "experiment=figure9: no such experiment; choose one of", False),
-    (["reward.adaptive.average=env"], "reward.adaptive.average=env: must be one of step, batch", False),
-    (["env.backend=foo"], "env.backend=foo: must be one of gymnasium, batched", True),
+    (["env=fetch_bx"], "env=fetch_bx: no such env; choose one of"),
+    (["algorithm=dqn"], "algorithm=dqn: no such algorithm; choose one of"),
+    (["reward=curiosity"], "reward=curiosity: no such reward; choose one of"),
+    (["bound=mine"], "bound=mine: no such bound; choose one of"),
+    (["logger=mlflow"], "logger=mlflow: no such logger; choose one of"),
+    (["collector=fast"], "collector=fast: no such collector; choose one of"),
+    (["experiment=figure9"], "experiment=figure9: no such experiment; choose one of"),
+    (["reward.adaptive.average=env"], "reward.adaptive.average=env: must be one of step, batch"),
+    (["env.backend=foo"], "env.backend=foo: must be one of gymnasium, batched"),
     (["env=fetch_pick_place", "env.task=FetchPickAndPlace-v4", "env.backend=batched"],
-     "env.backend=batched: fetch_pick_place (FetchPickAndPlace-v4) is not supported by the batched backend; use env.backend=gymnasium", True),
-    (["env.threads=0"], "env.threads=0: must be a positive integer", False),
+     "env.backend=batched: fetch_pick_place (FetchPickAndPlace-v4) is not supported by the batched backend; use env.backend=gymnasium"),
+    (["env.threads=0"], "env.threads=0: must be a positive integer"),
     (["reward=diayn", "reward.components.diayn.skills=1"],
-     "reward.components.diayn.skills=1: must be an integer >= 2 (DIAYN's skills)", True),
+     "reward.components.diayn.skills=1: must be an integer >= 2 (DIAYN's skills)"),
     # unknown settings
-    (["algorithm.lrr=1e-3"], "algorithm.lrr: no such setting; algorithm accepts hidden, lr,", True),
-    (["+algorithm.lrr=1e-3"], "algorithm.lrr: not a setting of algorithm=ppo, which accepts", False),
-    (["reward=icm", "+reward.components.icm.hiden=[64]"], "reward.components.icm.hiden: not a setting of ICMReward", False),
-    (["+sed=3"], "sed: not a setting; the top-level settings are", False),
-    (["+env.goal_conditioned=true"], "env.goal_conditioned: not a setting of an env; an env takes name, task,", False),
-    (["logger.backends=[mlflow]"], "logger.backends: no backend mlflow; choose from wandb, tensorboard", False),
-    (["algorithm.scale=gaussian"], "algorithm.scale=gaussian: choose one of state, param", False),
-    (["bound.activation=sigmoid"], "bound.activation=sigmoid: choose one of relu, elu, tanh, silu", False),
-    (["seed=[1"], "seed=[1: not an override Hydra parses", False),
+    (["algorithm.lrr=1e-3"], "algorithm.lrr: no such setting; algorithm accepts hidden, lr,"),
+    (["+algorithm.lrr=1e-3"], "algorithm.lrr: not a setting of algorithm=ppo, which accepts"),
+    (["reward=icm", "+reward.components.icm.hiden=[64]"], "reward.components.icm.hiden: not a setting of ICMReward"),
+    (["+sed=3"], "sed: not a setting; the top-level settings are"),
+    (["+env.goal_conditioned=true"], "env.goal_conditioned: not a setting of an env; an env takes name, task,"),
+    (["logger.backends=[mlflow]"], "logger.backends: no backend mlflow; choose from wandb, tensorboard"),
+    (["algorithm.scale=gaussian"], "algorithm.scale=gaussian: choose one of state, param"),
+    (["bound.activation=sigmoid"], "bound.activation=sigmoid: choose one of relu, elu, tanh, silu"),
+    (["seed=[1"], "seed=[1: not an override Hydra parses"),
     # budgets and rates
-    (["collector.total_frames=0"], "collector.total_frames=0: must be a positive integer", False),
-    (["collector.num_envs=0"], "collector.num_envs=0: must be a positive integer", False),
-    (["algorithm.lr=-1e-4"], "algorithm.lr=-0.0001: must be a number > 0", True),
-    (["algorithm.lr=abc"], "algorithm.lr=abc: must be a number > 0", False),
-    ([SAC, "algorithm.lr=0"], "algorithm.lr=0: must be a number > 0", False),
-    ([*HER, "algorithm.lr=-1"], "algorithm.lr=-1: must be a number > 0", False),
-    (["reward=icm", "reward.components.icm.lr=0"], "reward.components.icm.lr=0: must be a number > 0", False),
-    ([SAC, "algorithm.batch_size=0"], "algorithm.batch_size=0: must be a positive integer", False),
-    ([*HER, "algorithm.batch_size=-256"], "algorithm.batch_size=-256: must be a positive integer", False),
-    (["algorithm.epochs=0"], "algorithm.epochs=0: must be a positive integer", False),
-    (["algorithm.minibatch_size=-5"], "algorithm.minibatch_size=-5: must be a positive integer", False),
-    (["algorithm.hidden=[64,0]"], "algorithm.hidden=[64, 0]: must be a list of positive integers", False),
-    (["checkpoint_every_frames=0"], "checkpoint_every_frames=0: must be a positive integer or null", False),
-    (["evaluation.episodes=0"], "evaluation.episodes=0: must be a positive integer", False),
-    (["seed=-1"], "seed=-1: must be an integer >= 0", False),
+    (["collector.total_frames=0"], "collector.total_frames=0: must be a positive integer"),
+    (["collector.num_envs=0"], "collector.num_envs=0: must be a positive integer"),
+    (["algorithm.lr=-1e-4"], "algorithm.lr=-0.0001: must be a number > 0"),
+    (["algorithm.lr=abc"], "algorithm.lr=abc: must be a number > 0"),
+    ([SAC, "algorithm.lr=0"], "algorithm.lr=0: must be a number > 0"),
+    ([*HER, "algorithm.lr=-1"], "algorithm.lr=-1: must be a number > 0"),
+    (["reward=icm", "reward.components.icm.lr=0"], "reward.components.icm.lr=0: must be a number > 0"),
+    ([SAC, "algorithm.batch_size=0"], "algorithm.batch_size=0: must be a positive integer"),
+    ([*HER, "algorithm.batch_size=-256"], "algorithm.batch_size=-256: must be a positive integer"),
+    (["algorithm.epochs=0"], "algorithm.epochs=0: must be a positive integer"),
+    (["algorithm.minibatch_size=-5"], "algorithm.minibatch_size=-5: must be a positive integer"),
+    (["algorithm.hidden=[64,0]"], "algorithm.hidden=[64, 0]: must be a list of positive integers"),
+    (["checkpoint_every_frames=0"], "checkpoint_every_frames=0: must be a positive integer or null"),
+    (["evaluation.episodes=0"], "evaluation.episodes=0: must be a positive integer"),
+    (["seed=-1"], "seed=-1: must be an integer >= 0"),
     # ranges
-    (["algorithm.gamma=1.5"], "algorithm.gamma=1.5: must be a number in (0, 1]", True),
-    (["algorithm.gamma=0"], "algorithm.gamma=0: must be a number in (0, 1]", False),
-    ([*HER, "algorithm.gamma=1.01"], "algorithm.gamma=1.01: must be a number in (0, 1]", False),
-    (["algorithm.lmbda=1.2"], "algorithm.lmbda=1.2: must be a number in [0, 1]", False),
-    (["algorithm.clip_epsilon=0"], "algorithm.clip_epsilon=0: must be a number in (0, 1)", False),
-    ([SAC, "algorithm.tau=2"], "algorithm.tau=2: must be a number in (0, 1]", False),
-    (["reward.beta=-0.01"], "reward.beta=-0.01: must be a number >= 0", False),
+    (["algorithm.gamma=1.5"], "algorithm.gamma=1.5: must be a number in (0, 1]"),
+    (["algorithm.gamma=0"], "algorithm.gamma=0: must be a number in (0, 1]"),
+    ([*HER, "algorithm.gamma=1.01"], "algorithm.gamma=1.01: must be a number in (0, 1]"),
+    (["algorithm.lmbda=1.2"], "algorithm.lmbda=1.2: must be a number in [0, 1]"),
+    (["algorithm.clip_epsilon=0"], "algorithm.clip_epsilon=0: must be a number in (0, 1)"),
+    ([SAC, "algorithm.tau=2"], "algorithm.tau=2: must be a number in (0, 1]"),
+    (["reward.beta=-0.01"], "reward.beta=-0.01: must be a number >= 0"),
     # the collector's arithmetic
-    (["collector.frames_per_batch=3001"], "collector.frames_per_batch=3001: must be a multiple of collector.num_envs=60", False),
-    (["collector.num_envs=5"], "collector.num_envs=5: must be divisible by collector.num_workers=2", False),
-    (["collector.total_frames=100"], "collector.total_frames=100: must be at least collector.frames_per_batch=3000", False),
+    (["collector.frames_per_batch=3001"], "collector.frames_per_batch=3001: must be a multiple of collector.num_envs=60"),
+    (["collector.num_envs=5"], "collector.num_envs=5: must be divisible by collector.num_workers=2"),
+    (["collector.total_frames=100"], "collector.total_frames=100: must be at least collector.frames_per_batch=3000"),
     # a sweep: every job is checked before Hydra writes the sweep directory
-    (["-m", "seed=0,1", "algorithm.gamma=2"], "algorithm.gamma=2: must be a number in (0, 1]", False),
+    (["-m", "seed=0,1", "algorithm.gamma=2"], "algorithm.gamma=2: must be a number in (0, 1]"),
     # the machine
-    pytest.param(["device=cuda"], "device=cuda: CUDA is not available on this machine", True, marks=NO_CUDA),
-    (["device=gpu"], "device=gpu: not a torch device; choose cpu, cuda or cuda:<index>", False),
+    pytest.param(["device=cuda"], "device=cuda: CUDA is not available on this machine", marks=NO_CUDA),
+    (["device=gpu"], "device=gpu: not a torch device; choose cpu, cuda or cuda:<index>"),
     # resume
-    (["resume=/no/such/run"], "resume=/no/such/run: no such checkpoint", False),
-    (["resume={saved}", "env=fetch_sphere"], "env.task EmpowerRL/FetchBox-v0 (now EmpowerRL/FetchSphere-v0)", True),
-    (["resume={saved}", "reward=icm"], "another reward icm, empowerment (now icm)", False),
-    (["resume={saved}", SAC], "another algorithm empower_rl.algorithms.ppo.PPO (now empower_rl.algorithms.sac.SAC)", False),
-    (["resume={saved}", "bound=vlb"], "another bound empower_rl.bounds.JSDBound (now empower_rl.bounds.VLBBound)", False),
-    (["resume={corrupt}"], "no intact checkpoint (last.pt: ", True),  # both checkpoints truncated
+    (["resume=/no/such/run"], "resume=/no/such/run: no such checkpoint"),
+    (["resume={saved}", "env=fetch_sphere"], "env.task EmpowerRL/FetchBox-v0 (now EmpowerRL/FetchSphere-v0)"),
+    (["resume={saved}", "reward=icm"], "another reward icm, empowerment (now icm)"),
+    (["resume={saved}", SAC], "another algorithm empower_rl.algorithms.ppo.PPO (now empower_rl.algorithms.sac.SAC)"),
+    (["resume={saved}", "bound=vlb"], "another bound empower_rl.bounds.JSDBound (now empower_rl.bounds.VLBBound)"),
+    (["resume={corrupt}"], "no intact checkpoint (last.pt: "),  # both checkpoints truncated
     # logging
-    (["logger.mode=foo"], "logger.mode=foo: choose one of offline, online, disabled", True),
+    (["logger.mode=foo"], "logger.mode=foo: choose one of offline, online, disabled"),
 ]
 
 
@@ -121,23 +120,12 @@ def corrupt(tmp_path_factory) -> Path:
     return run_dir
 
 
-def train(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(ROOT / "train.py"), *args], cwd=ROOT,
-                          capture_output=True, text=True, timeout=300)
-
-
-@pytest.mark.parametrize("overrides,message,cli", TABLE, ids=lambda x: " ".join(x) if isinstance(x, list) else None)
-def test_bad_config_gets_one_line_naming_the_key_and_writes_nothing(overrides, message, cli, saved, corrupt, tmp_path):
+@pytest.mark.parametrize("overrides,message", TABLE, ids=lambda x: " ".join(x) if isinstance(x, list) else None)
+def test_bad_config_gets_one_line_naming_the_key_and_writes_nothing(overrides, message, saved, corrupt, tmp_path, capsys):
     run_dir, sweep_dir = tmp_path / "run", tmp_path / "sweep"
     argv = [o.format(saved=saved, corrupt=corrupt) for o in overrides] + [f"hydra.run.dir={run_dir}", f"hydra.sweep.dir={sweep_dir}"]
-    with pytest.raises(ConfigError) as err:
-        preflight(argv)
-    assert message in str(err.value) and "\n" not in str(err.value), str(err.value)
-    if cli:
-        result = train(*argv)
-        assert result.returncode == 2, result.stderr[-2000:]
-        lines = result.stderr.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], result.stderr
+    line = refused(refuse_bad_input, argv, capsys)  # a ConfigError: any other error propagates
+    assert message in line, line
     assert not run_dir.exists() and not sweep_dir.exists()
 
 

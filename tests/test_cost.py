@@ -12,7 +12,7 @@ from omegaconf import OmegaConf
 
 from empower_rl.analysis import cost
 
-from .conftest import ROOT
+from .conftest import ROOT, refused
 from .test_plot import make_run
 
 LAYOUT = "60 envs x 2 workers, 100-frame batches"
@@ -21,6 +21,13 @@ LAYOUT = "60 envs x 2 workers, 100-frame batches"
 def cli(*args: str, timeout: int = 300) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "empower_rl.analysis.cost", *args], cwd=ROOT,
                           capture_output=True, text=True, timeout=timeout)
+
+
+def cost_tool(capsys, *args: str) -> tuple[str, str]:
+    """``python -m empower_rl.analysis.cost ARGS`` in this process: its stdout and stderr."""
+    capsys.readouterr()
+    cost.main(list(args))
+    return capsys.readouterr()
 
 
 def rate_run(path: Path, rows: list[tuple[int, float]], *, reward: str = "icm", batch: int = 100,
@@ -93,45 +100,42 @@ def test_a_given_rate_wins_over_runs_and_a_later_pattern_over_an_earlier_one():
     assert cost.rate_of(cost.Job("pr2_box/ppo/none", LAYOUT, 1000, [], 100), measured, given) is None
 
 
-def test_table_has_the_hand_computed_hours(tmp_path):
+def test_table_has_the_hand_computed_hours(tmp_path, capsys):
     # 2 seeds x (PPO at 1,000 frames/s, SAC at 100) x 360,000 frames, launched PPO first: PPO jobs
     # 0.1 h, SAC 1 h; 2.2 job-hours, 4.4 core-hours at 2 cores; 64 slots: 1 h; 1 slot: 2.2 h;
     # SAC: 1 attempt of 240 min less the 2-min signal delay
-    done = cli("--experiments", "fig4_offpolicy", "--rate", "*/ppo/*=1000", "--rate", "*/sac/*=100",
-               "--out", str(tmp_path / "cost.md"), "--", "seed=range(2)", "collector.total_frames=360000")
-    assert done.returncode == 0, done.stderr
+    cost_tool(capsys, "--experiments", "fig4_offpolicy", "--rate", "*/ppo/*=1000", "--rate", "*/sac/*=100",
+              "--out", str(tmp_path / "cost.md"), "--", "seed=range(2)", "collector.total_frames=360000")
     text = (tmp_path / "cost.md").read_text()
     assert "| fig4_offpolicy | 4 | 360,000 | 1,440,000 | 2.2 | 4.4 | 2.2 | 1.0 | 1 |" in text
     assert "Slurm attempts per job (238 min)" in text
     assert "| fetch_sphere/sac/empowerment_icm | 60 envs x 2 workers, 3,000-frame batches | 100 | --rate */sac/* |" in text
     # two figures: a total row; a kind with no rate is a ? and is named on stderr
-    done = cli("--experiments", "fig4_offpolicy,fig3d_pr2", "--rate", "*/ppo/*=1000", "--parallel", "1",
-               "--", "seed=range(2)", "collector.total_frames=360000")
-    assert done.returncode == 0, done.stderr
-    assert "| fig3d_pr2 | 6 | 360,000 | 2,160,000 | 36 min | 1.2 | 36 min | 36 min | 1 |" in done.stdout
-    assert "| fig4_offpolicy | 4 | 360,000 | 1,440,000 | ? |" in done.stdout
-    assert "| **all** | 10 |  | 3,600,000 | ? |" in done.stdout
-    assert "no rate for fetch_sphere/sac/empowerment_icm (60 envs x 2 workers, 3,000-frame batches): pass" in done.stderr
+    out, err = cost_tool(capsys, "--experiments", "fig4_offpolicy,fig3d_pr2", "--rate", "*/ppo/*=1000",
+                         "--parallel", "1", "--", "seed=range(2)", "collector.total_frames=360000")
+    assert "| fig3d_pr2 | 6 | 360,000 | 2,160,000 | 36 min | 1.2 | 36 min | 36 min | 1 |" in out
+    assert "| fig4_offpolicy | 4 | 360,000 | 1,440,000 | ? |" in out
+    assert "| **all** | 10 |  | 3,600,000 | ? |" in out
+    assert "no rate for fetch_sphere/sac/empowerment_icm (60 envs x 2 workers, 3,000-frame batches): pass" in err
     # a long job needs several attempts: 5M frames at 100 frames/s is 13.9 h, 238 min an attempt
-    done = cli("--experiments", "fig4_offpolicy", "--rate", "*=100", "--", "seed=0", "algorithm=sac")
-    assert "| fig4_offpolicy | 1 | 5,000,000 | 5,000,000 | 13.9 | 27.8 | 13.9 | 13.9 | 4 |" in done.stdout, done.stdout
+    out, _ = cost_tool(capsys, "--experiments", "fig4_offpolicy", "--rate", "*=100", "--", "seed=0", "algorithm=sac")
+    assert "| fig4_offpolicy | 1 | 5,000,000 | 5,000,000 | 13.9 | 27.8 | 13.9 | 13.9 | 4 |" in out, out
 
 
-def test_with_no_rate_of_its_own_a_sweep_is_priced_at_the_committed_rates():
+def test_with_no_rate_of_its_own_a_sweep_is_priced_at_the_committed_rates(capsys):
     """No --rate, --runs or --measure: the rates committed in docs/results/cost_paper.md, said
     where they come from, no ? cell; that page's own table comes out again."""
     committed = cost.committed_rates()
     assert len(committed) == 18 and committed[("fetch_sphere/sac/empowerment_icm",
                                                "60 envs x 2 workers, 3,000-frame batches")].fps == 83
-    done = cli("--experiments", "fig3a_box,fig4_offpolicy")
-    assert done.returncode == 0, done.stderr
+    out, err = cost_tool(capsys, "--experiments", "fig3a_box,fig4_offpolicy")
     page = (ROOT / "docs" / "results" / "cost_paper.md").read_text()
     for figure in ("fig3a_box", "fig4_offpolicy"):
-        row = next(line for line in done.stdout.splitlines() if line.startswith(f"| {figure} |"))
+        row = next(line for line in out.splitlines() if line.startswith(f"| {figure} |"))
         assert row in page and "?" not in row, row
     assert "| fetch_sphere/sac/empowerment_icm | 60 envs x 2 workers, 3,000-frame batches | 83 | " \
-           "docs/results/cost_paper.md (measured on our 2 cores, 9,000 frames) |" in done.stdout
-    assert done.stderr.strip() == ("rates: the ones measured for this repository on 2 cores and committed in "
+           "docs/results/cost_paper.md (measured on our 2 cores, 9,000 frames) |" in out
+    assert err.strip() == ("rates: the ones measured for this repository on 2 cores and committed in "
                                    "docs/results/cost_paper.md (docs/results/cost.md: how); pass --rate, --runs or "
                                    "--measure for your own machine")
 
@@ -171,15 +175,15 @@ def test_measure_trains_one_job_of_a_kind_and_prices_it_at_its_rate():
     (["--", "collector.total_frames=100"], "collector.total_frames=100: must be at least collector.frames_per_batch=3000"),
     (["--", "rewardd=icm"], "rewardd: no such setting"),
 ])
-def test_bad_input_gets_one_line(tmp_path, args, message):
-    done = cli("--experiments", "fig4_offpolicy", "--out", str(tmp_path / "cost.md"), *args)
-    assert done.returncode == 2
-    assert message in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
+def test_bad_input_gets_one_line(tmp_path, args, message, capsys):
+    """In this process; tests/test_cli.py runs one in a real process."""
+    line = refused(cost.main, ["--experiments", "fig4_offpolicy", "--out", str(tmp_path / "cost.md"), *args], capsys)
+    assert message in line, line
     assert not (tmp_path / "cost.md").exists()
 
 
-def test_runs_dir_with_no_runs_is_one_line(tmp_path):
+def test_runs_dir_with_no_runs_is_one_line(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
-    done = cli("--runs", str(tmp_path / "empty"), "--out", str(tmp_path / "cost.md"))
-    assert done.returncode == 2 and f"--runs {tmp_path / 'empty'}: no runs in it" in done.stderr
-    assert len(done.stderr.strip().splitlines()) == 1 and not (tmp_path / "cost.md").exists()
+    line = refused(cost.main, ["--runs", str(tmp_path / "empty"), "--out", str(tmp_path / "cost.md")], capsys)
+    assert f"--runs {tmp_path / 'empty'}: no runs in it" in line
+    assert not (tmp_path / "cost.md").exists()

@@ -10,10 +10,11 @@ import sys
 import pytest
 from omegaconf import OmegaConf
 
+from empower_rl.app import refuse_bad_input
 from empower_rl.config import ConfigError, check_group_choices, preflight, sweep_jobs, validate
 from empower_rl.train import run
 
-from .conftest import CONF, ROOT, TINY
+from .conftest import CONF, ROOT, TINY, refused
 
 FIGURES = sorted(p.stem for p in (CONF / "experiment").glob("fig*.yaml"))
 #: the skills figures (5 and 6) are one qualitative run each in the paper: seeds are ours
@@ -87,14 +88,13 @@ def train(*args: str) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.parametrize("mode", ["-m", "run"])
-def test_a_budget_below_one_batch_is_refused_before_anything_is_written(tmp_path, mode):
+def test_a_budget_below_one_batch_is_refused_before_anything_is_written(tmp_path, mode, capsys):
     out = tmp_path / "out"
     where = f"hydra.sweep.dir={out}" if mode == "-m" else f"hydra.run.dir={out}"
     sweep = ["-m", "seed=0,1,2"] if mode == "-m" else []
-    result = train(*sweep, "experiment=fig3a_box", "collector.total_frames=2000", where)
-    lines = result.stderr.strip().splitlines()
-    assert result.returncode == 2 and lines == [
-        "error: collector.total_frames=2000: must be at least collector.frames_per_batch=3000"], result.stderr
+    line = refused(refuse_bad_input, [*sweep, "experiment=fig3a_box", "collector.total_frames=2000", where],
+                   capsys)
+    assert line == "error: collector.total_frames=2000: must be at least collector.frames_per_batch=3000"
     assert not out.exists()
 
 

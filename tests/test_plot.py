@@ -4,8 +4,6 @@ and tabled are the ones computed by hand, and bad input gets one line."""
 from __future__ import annotations
 
 import itertools
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +13,7 @@ from omegaconf import OmegaConf
 from empower_rl.analysis import plot
 from empower_rl.analysis.runs import Run, find_runs
 
-from .conftest import ROOT
+from .conftest import refused
 
 FRAMES = (100, 200, 300, 400)
 
@@ -40,9 +38,11 @@ def make_run(path: Path, metrics: dict[str, list[float] | list[tuple[int, float]
     return path
 
 
-def cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "empower_rl.analysis.plot", *args], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+def plot_tool(capsys, *args: str) -> str:
+    """``python -m empower_rl.analysis.plot ARGS`` in this process: what it printed."""
+    capsys.readouterr()
+    plot.main(list(args))
+    return capsys.readouterr().out
 
 
 def test_mean_ci_and_min_max_of_two_seeds_by_hand():
@@ -224,12 +224,11 @@ def test_curves_of_a_method_use_only_its_runs_that_logged_the_metric(sweep):
     assert "| – | – |" in plot.table(methods, curves, ["eval/success_rate"]).splitlines()[2]  # none: no curve
 
 
-def test_a_plot_summary_line_names_methods_and_files(sweep, tmp_path):
-    result = cli(str(sweep), "--metric", "reward/extrinsic", "--out", str(tmp_path / "f.png"),
-                 "--table", str(tmp_path / "f.md"))
-    assert result.returncode == 0, result.stderr
-    assert result.stdout.strip() == (f"fig3a_box: 4 runs in 2 methods by reward (none 2, icm 2); "
-                                     f"wrote {tmp_path / 'f.png'}, {tmp_path / 'f.md'}")
+def test_a_plot_summary_line_names_methods_and_files(sweep, tmp_path, capsys):
+    out = plot_tool(capsys, str(sweep), "--metric", "reward/extrinsic", "--out", str(tmp_path / "f.png"),
+               "--table", str(tmp_path / "f.md"))
+    assert out.strip() == (f"fig3a_box: 4 runs in 2 methods by reward (none 2, icm 2); "
+                           f"wrote {tmp_path / 'f.png'}, {tmp_path / 'f.md'}")
 
 
 def test_without_out_the_figure_goes_next_to_the_runs(sweep, tmp_path, capsys):
@@ -263,19 +262,16 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
 
 @pytest.mark.parametrize("case", ["no such dir", "no runs", "two groups", "two envs", "unlogged metric",
                                   "unknown group-by", "no common frames"])
-def test_bad_input_gets_one_line(tmp_path, case):
+def test_bad_input_gets_one_line(tmp_path, case, capsys):
+    """In this process; tests/test_cli.py runs one in a real process."""
     args, message = bad_inputs(tmp_path)[case]
-    result = cli(*args)
-    lines = result.stderr.strip().splitlines()
-    assert result.returncode == 2 and len(lines) == 1 and lines[0].startswith(message), result.stderr
-    assert result.stdout == ""
+    line = refused(plot.main, args, capsys)  # one line on stderr, nothing on stdout
+    assert line.startswith(message), line
 
 
-def test_allow_mixed_plots_two_figures_as_two_methods(tmp_path):
+def test_allow_mixed_plots_two_figures_as_two_methods(tmp_path, capsys):
     args, _ = bad_inputs(tmp_path)["two envs"]
-    result = cli(*args, "--allow-mixed")
-    assert result.returncode == 0, result.stderr
-    assert "2 methods by env (fetch_box 1, fetch_sphere 1)" in result.stdout
+    assert "2 methods by env (fetch_box 1, fetch_sphere 1)" in plot_tool(capsys, *args, "--allow-mixed")
 
 
 def test_tables_give_the_mean_of_the_last_five_evaluations(tmp_path):

@@ -8,8 +8,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import subprocess
-import sys
 
 import imageio.v3 as iio
 import pytest
@@ -22,7 +20,7 @@ from empower_rl.envs import make_env
 from empower_rl.evaluate import SKILL_COLUMNS, fixed_skill_config, skill_count, skill_metrics, spread
 from empower_rl.rewards.diayn import SKILL, skill_primer
 
-from .conftest import CONF, ROOT, TINY
+from .conftest import CONF, TINY, refused
 
 K = 5
 
@@ -210,10 +208,6 @@ def test_video_plays_one_skill_or_each(runs, tmp_path):
     assert sorted(p.name for p in (tmp_path / "all").glob("*.gif")) == [f"v_skill{k}_ep0.gif" for k in range(K)]
 
 
-def _cli(module: str, *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", module, *args], cwd=ROOT, capture_output=True, text=True, timeout=300)
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("module,run,args,message", [
     ("empower_rl.analysis.skills", "none", [], "its reward reads no skill; skills are for reward=diayn or reward=empowerment_diayn runs"),
@@ -222,10 +216,12 @@ def _cli(module: str, *args: str) -> subprocess.CompletedProcess:
     ("empower_rl.analysis.video", "diayn", ["--skill", "5"], "--skill=5: {run} has 5 skills, 0-4"),
     ("empower_rl.analysis.video", "none", ["--skill", "0"], "its reward reads no skill, so --skill/--all-skills do not apply"),
 ])
-def test_skill_tools_bad_input_gets_one_line(runs, tmp_path, module, run, args, message):
+def test_skill_tools_bad_input_gets_one_line(runs, tmp_path, module, run, args, message, capsys):
+    """``python -m <module>`` in this process; tests/test_cli.py runs one in a real process."""
+    import importlib
+
     out = tmp_path / "out" / "x"
-    proc = _cli(module, str(runs / run), *args, "--out", str(out))
-    assert proc.returncode == 2
-    last = proc.stderr.strip().splitlines()[-1]
-    assert last.startswith("error: ") and message.format(run=runs / run) in last, proc.stderr
+    tool = importlib.import_module(module)
+    line = refused(tool.main, [str(runs / run), *args, "--out", str(out)], capsys)
+    assert message.format(run=runs / run) in line, line
     assert not out.parent.exists()

@@ -12,10 +12,11 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from empower_rl import checkpoint
+from empower_rl.app import refuse_bad_input
 from empower_rl.config import ConfigError, group_options, preflight
 from empower_rl.train import run
 
-from .conftest import CONF, ROOT, TINY
+from .conftest import CONF, ROOT, TINY, refused
 
 
 def scalars(run_dir: Path, name: str) -> list[tuple[int, float]]:
@@ -110,20 +111,17 @@ def train(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
         ("resume=/no/such/run", "resume=/no/such/run: no such checkpoint"),
     ],
 )
-def test_bad_input_gets_one_line_and_writes_nothing(tmp_path, override, message):
+def test_bad_input_gets_one_line_and_writes_nothing(tmp_path, override, message, capsys):
+    """The command line's refusal in this process; tests/test_cli.py runs one in a real process."""
     run_dir = tmp_path / "run"
-    result = train(override, f"hydra.run.dir={run_dir}")
-    assert result.returncode == 2
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert message in refused(refuse_bad_input, [override, f"hydra.run.dir={run_dir}"], capsys)
     assert not run_dir.exists()
 
 
-def test_existing_run_is_never_overwritten(tmp_path):
+def test_existing_run_is_never_overwritten(tmp_path, capsys):
     checkpoint.save(tmp_path, {"frames": 7})
     before = sorted(p.name for p in tmp_path.rglob("*"))
-    result = train(f"hydra.run.dir={tmp_path}", "resume=null")
-    assert result.returncode == 2 and "already holds a run" in result.stderr
+    assert "already holds a run" in refused(refuse_bad_input, [f"hydra.run.dir={tmp_path}", "resume=null"], capsys)
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
     assert checkpoint.load(tmp_path)["frames"] == 7
 
