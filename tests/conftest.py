@@ -1,4 +1,5 @@
-"""Shared fixtures: configs composed the way ``train.py`` composes them."""
+"""The test tiers, and shared fixtures: configs composed the way ``train.py`` composes them,
+one tiny finished run per session, and in-process command-line calls."""
 
 from __future__ import annotations
 
