@@ -12,10 +12,11 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from empower_rl import checkpoint
+from empower_rl.app import refuse_bad_input
 from empower_rl.config import ConfigError, group_options, preflight
 from empower_rl.train import run
 
-from .conftest import CONF, ROOT, TINY
+from .conftest import CONF, ROOT, TINY, refused
 
 
 def scalars(run_dir: Path, name: str) -> list[tuple[int, float]]:
@@ -23,23 +24,21 @@ def scalars(run_dir: Path, name: str) -> list[tuple[int, float]]:
     return [(int(s), float(v)) for s, v in (r.split(",") for r in rows)]
 
 
-@pytest.mark.slow
-def test_tiny_run_trains_logs_and_checkpoints(make_cfg, tmp_path):
-    metrics = run(make_cfg(*TINY), run_dir=tmp_path)
+def test_tiny_run_trains_logs_and_checkpoints(tiny_run_and_metrics):
+    tiny_run, metrics = tiny_run_and_metrics  # tests/conftest.py: one tiny run per session
     assert metrics["perf/frames_per_s"] > 0
     assert 0.0 <= metrics["eval/success_rate"] <= 1.0  # the last batch always evaluates
-    assert [s for s, _ in scalars(tmp_path, "eval/episode_return")] == [200]
-    assert [s for s, _ in scalars(tmp_path, "loss/policy")] == [100, 200]
-    state = checkpoint.load(tmp_path)
+    assert [s for s, _ in scalars(tiny_run, "eval/episode_return")] == [200]
+    assert [s for s, _ in scalars(tiny_run, "loss/policy")] == [100, 200]
+    state = checkpoint.load(tiny_run)
     assert state["frames"] == 200
     assert {"algorithm", "reward", "rng", "config"} <= state.keys()
     assert any(k.startswith("policy") for k in state["algorithm"])
 
 
 @pytest.mark.slow
-def test_resume_continues_from_the_checkpoint_frame_counter(make_cfg, tmp_path):
-    first = tmp_path / "first"
-    run(make_cfg(*TINY), run_dir=first)
+def test_resume_continues_from_the_checkpoint_frame_counter(make_cfg, tmp_path, tiny_run):
+    first = tiny_run  # resume= reads it; the resumed run writes its own directory
     saved = checkpoint.load(first)
     resumed = tmp_path / "resumed"
     run(make_cfg(*TINY, "collector.total_frames=400", f"resume={first}"), run_dir=resumed)
@@ -86,10 +85,9 @@ def test_interrupted_run_keeps_a_checkpoint_and_resumes_in_place(make_cfg, tmp_p
 
 
 @pytest.mark.slow
-def test_same_seed_same_run(make_cfg, tmp_path):
-    a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
-    run(make_cfg(*TINY, "seed=3"), run_dir=a)
-    run(make_cfg(*TINY, "seed=3"), run_dir=b)
+def test_same_seed_same_run(make_cfg, tmp_path, tiny_run):
+    a, b, c = tiny_run, tmp_path / "b", tmp_path / "c"  # a: seed 0, trained earlier in the session
+    run(make_cfg(*TINY, "seed=0"), run_dir=b)
     run(make_cfg(*TINY, "seed=4"), run_dir=c)
     wa, wb, wc = (checkpoint.load(d)["algorithm"] for d in (a, b, c))
     assert all(torch.equal(wa[k], wb[k]) for k in wa if isinstance(wa[k], torch.Tensor))
@@ -113,25 +111,23 @@ def train(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
         ("resume=/no/such/run", "resume=/no/such/run: no such checkpoint"),
     ],
 )
-def test_bad_input_gets_one_line_and_writes_nothing(tmp_path, override, message):
+def test_bad_input_gets_one_line_and_writes_nothing(tmp_path, override, message, capsys):
+    """The command line's refusal in this process; tests/test_cli.py runs one in a real process."""
     run_dir = tmp_path / "run"
-    result = train(override, f"hydra.run.dir={run_dir}")
-    assert result.returncode == 2
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], result.stderr
+    assert message in refused(refuse_bad_input, [override, f"hydra.run.dir={run_dir}"], capsys)
     assert not run_dir.exists()
 
 
-def test_existing_run_is_never_overwritten(tmp_path):
+def test_existing_run_is_never_overwritten(tmp_path, capsys):
     checkpoint.save(tmp_path, {"frames": 7})
     before = sorted(p.name for p in tmp_path.rglob("*"))
-    result = train(f"hydra.run.dir={tmp_path}", "resume=null")
-    assert result.returncode == 2 and "already holds a run" in result.stderr
+    assert "already holds a run" in refused(refuse_bad_input, [f"hydra.run.dir={tmp_path}", "resume=null"], capsys)
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
     assert checkpoint.load(tmp_path)["frames"] == 7
 
 
 @pytest.mark.slow
+@pytest.mark.cli
 def test_two_processes_never_train_in_one_run_dir(make_cfg, tmp_path):
     """While one process trains in a run dir (the lock is held), a second start there is
     refused in one line naming the holder's PID, before it writes anything; once the first
@@ -170,6 +166,7 @@ def test_a_refusal_inside_the_lock_leaves_the_run_dir_as_it_was(tmp_path):
     assert [p.name for p in fresh.iterdir()] == [checkpoint.LOCK]
 
 
+@pytest.mark.cli
 def test_command_line_single_run_and_multirun(tmp_path):
     tiny = [t for t in TINY if not t.startswith("logger")]
     single = tmp_path / "single"
@@ -194,6 +191,10 @@ def test_hydra_flags_reach_hydra_and_options_are_still_checked(tmp_path):
     preflight(["--info", f"hydra.run.dir={tmp_path}"])
     with pytest.raises(ConfigError, match="experiment=figure9: no such experiment"):
         preflight(["--cfg", "job", "experiment=figure9"])
+
+
+@pytest.mark.cli
+def test_cfg_job_prints_the_composed_config():
     result = train("--cfg", "job", "experiment=figure3e_her")
     assert result.returncode == 0, result.stderr[-2000:]
     assert "frames_per_batch: 3000" in result.stdout and "DDPGHER" in result.stdout
