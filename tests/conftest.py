@@ -71,6 +71,39 @@ def pytest_configure(config):
         config.addinivalue_line("markers", f"{name}: tier: {what} (not run by default; -m {name})")
 
 
+_tier_seconds: dict[str, list[float]] = {}  # tier -> the durations of its tests (setup + call + teardown)
+
+
+def _tiers_of(item) -> list[str]:
+    return [name for name in TIERS if item.get_closest_marker(name)] or ["default"]
+
+
+def pytest_runtest_logreport(report):
+    tiers = getattr(report, "tiers", None)
+    if tiers is None:
+        return
+    for tier in tiers:
+        times = _tier_seconds.setdefault(tier, [])
+        if report.when == "setup":
+            times.append(0.0)
+        if times:
+            times[-1] += report.duration
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    outcome.get_result().tiers = _tiers_of(item)  # read back in pytest_runtest_logreport
+
+
+def pytest_terminal_summary(terminalreporter):
+    """One line per tier that ran: its tests and their summed time (a test with two tier marks
+    counts in both), so a CI log gives each tier's cost without a run per tier."""
+    if _tier_seconds:
+        parts = [f"{tier} {len(t)} tests {sum(t) / 60:.1f} min" for tier, t in sorted(_tier_seconds.items())]
+        terminalreporter.write_line("tiers: " + "; ".join(parts))
+
+
 def pytest_report_header(config):
     if not config.option.markexpr:
         return f"default tier: the tests without a tier mark ({', '.join(TIERS)}: -m \"{MARKED_TIERS}\")"

@@ -44,6 +44,13 @@ def test_the_default_tier_is_the_unmarked_tests_and_the_marked_tiers_are_the_res
     suite.runpytest("-p", "no:randomly", "-m", "cli").assert_outcomes(passed=1, deselected=4)
 
 
+def test_each_pass_ends_with_each_tiers_count_and_time(suite):
+    result = suite.runpytest("-p", "no:randomly", "-m", MARKED_TIERS)
+    result.stdout.fnmatch_lines(["tiers: cli 1 tests * min; grid 1 tests * min; slow 1 tests * min; "
+                                 "survival 1 tests * min"])
+    suite.runpytest("-p", "no:randomly").stdout.fnmatch_lines(["tiers: default 2 tests * min"])
+
+
 def test_a_test_named_by_its_node_id_runs_whatever_its_tier(suite):
     suite.runpytest("-p", "no:randomly", "test_tiered.py::test_slow").assert_outcomes(passed=1)
     suite.runpytest("-p", "no:randomly", "test_tiered.py::test_grid").assert_outcomes(passed=2)
