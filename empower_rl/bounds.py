@@ -50,6 +50,7 @@ Example:
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
 
@@ -238,7 +239,17 @@ class VLBBound(MIBound):
 
 
 class _CriticBound(MIBound):
-    """A bound from a critic T(x, y, z) -> [B]; subclasses set the loss and read MI from T."""
+    """A bound from a critic T(x, y, z) -> [B]; subclasses set the loss and read MI from T.
+
+    The critic's start: ``zero_init`` zeroes its output layer (T starts at ``no_information``
+    everywhere, so an untrained critic pays nothing), ``init_gain`` > 0 scales that layer's
+    initial weights instead of zeroing them, and ``centered`` (with ``zero_init``) keeps
+    PyTorch's init and subtracts a frozen copy of the initial network: T starts at exactly
+    ``no_information`` and trains as fast as from PyTorch's init, for ~40 % more critic forward
+    time. Measured on a held-out MI setting (docs/mi_benchmark.md, "Held-out settings"): a
+    zeroed output layer's JSD RMSE is ~1.8x PyTorch init's within the same budget, the centred
+    start's equals it.
+    """
 
     needs_x_neg = True
     #: the critic value that means "no information" (pointwise MI 0): what zero_init starts at
@@ -256,6 +267,7 @@ class _CriticBound(MIBound):
         activation: Activation = "relu",
         zero_init: bool = True,
         init_gain: float = 0.0,
+        centered: bool = False,
     ) -> None:
         super().__init__(x_dim, y_dim, z_dim)
         self.net = glu_mlp(
@@ -266,7 +278,11 @@ class _CriticBound(MIBound):
             hidden=tuple(hidden),
             activation=activation,
         )
-        if zero_init:  # the untrained critic says "no information" everywhere (init_gain: nearly)
+        #: with ``centered``, a frozen copy of the initial network, subtracted from its output
+        self.initial: nn.Module | None = None
+        if zero_init and centered:  # "no information" everywhere, PyTorch's init to learn from
+            self.initial = copy.deepcopy(self.net).requires_grad_(False)
+        elif zero_init:  # the untrained critic says "no information" everywhere (init_gain: nearly)
             zero_output_layer(self.net, bias=self.no_information, gain=init_gain)
         self.norm = RunningMoments((x_dim + y_dim + z_dim,), eps=1e-6)
 
@@ -285,7 +301,11 @@ class _CriticBound(MIBound):
             ],
             dim=-1,
         )
-        return self.net(self.norm(h)).squeeze(-1)
+        h = self.norm(h)
+        t = self.net(h)
+        if self.initial is not None:
+            t = t - self.initial(h) + self.no_information
+        return t.squeeze(-1)
 
     def _scores(
         self, x: torch.Tensor, y: torch.Tensor, z: torch.Tensor, x_neg: torch.Tensor | None

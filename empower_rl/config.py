@@ -206,6 +206,7 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("*.action_l2", NON_NEGATIVE),
     ("*.noise_eps", NON_NEGATIVE),
     ("*zero_init", BOOL),
+    ("*.centered", BOOL),
     ("*.obs_norm", BOOL),
     ("*.normalize", BOOL),
     ("progress", BOOL),

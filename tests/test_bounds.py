@@ -199,3 +199,25 @@ def test_docstring_examples_run():
     for mod in (empower_rl.bounds, empower_rl.nets):
         res = doctest.testmod(mod)
         assert res.failed == 0 and res.attempted > 0, mod.__name__
+
+
+# ----------------------------------------------------------------------------- held-out settings
+
+
+def _held_out_jsd_rmse(seed: int, **start) -> float:
+    """JSD's RMSE on a setting of our own, not Table I's (d=3, sigma_z=1.5, n=0.3, 10,000
+    samples, 1,500 steps): a regression of the bound that Table I's cells would not show."""
+    cfg = mb.BenchConfig(steps=1500, eval_every=250, eval_z=128, eval_k=1024, **start)
+    return mb.run_cell("jsd", 3, 10000, sigma_z=1.5, noise=0.3, seed=seed, cfg=cfg)["rmse"]
+
+
+@pytest.mark.slow
+def test_held_out_setting_a_centered_critic_is_as_accurate_as_pytorch_init_and_a_zeroed_one_is_not():
+    """Measured over seeds 0-4 (one thread; true MI 1.99 nats): RMSE with PyTorch's init
+    0.46-0.60, centered 0.47-0.66, zeroed output layer 0.71-1.21 (paired by seed, zeroed minus
+    centered 0.17-0.55). Issue 26 found zero_init had doubled the held-out RMSE unnoticed."""
+    centered = _held_out_jsd_rmse(0, zero_init=True, centered=True)
+    default = _held_out_jsd_rmse(0, zero_init=False)
+    zeroed = _held_out_jsd_rmse(0, zero_init=True)
+    assert default < 0.8 and centered < 0.8, (default, centered)
+    assert zeroed > centered + 0.05, (zeroed, centered)

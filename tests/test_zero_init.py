@@ -40,3 +40,29 @@ def test_untrained_zero_init_critics_output_zero_and_still_train():
             loss.backward()
             opt.step()
         assert bound.pointwise(x, y, z).abs().max() > 0
+
+
+def test_a_centered_critic_starts_at_no_information_and_learns_from_its_first_step():
+    """``centered``: PyTorch's init minus a frozen copy of it. T starts at exactly "no
+    information" (as a zeroed output layer), yet every layer gets a gradient at the first step
+    (a zeroed output layer passes none below it) and the frozen copy never moves."""
+    torch.manual_seed(0)
+    x, y, z = torch.randn(32, 2), torch.randn(32, 3), torch.randn(32, 4)
+    for cls in (JSDBound, KLDBound):
+        centered = cls(2, 3, 4, hidden=(16, 8), zero_init=True, centered=True)
+        zeroed = cls(2, 3, 4, hidden=(16, 8), zero_init=True)
+        assert torch.all(centered.pointwise(x, y, z) == 0)
+        frozen = [p.clone() for p in centered.initial.parameters()]
+        first = {}
+        for name, bound in (("centered", centered), ("zeroed", zeroed)):
+            bound.loss(x, y, z, x_neg=torch.randn(32, 2)).backward()
+            first[name] = next(bound.net.parameters()).grad.abs().max()  # the first layer's weights
+        assert first["centered"] > 0 and first["zeroed"] == 0
+        opt = torch.optim.Adam(centered.parameters(), lr=1e-2)
+        opt.step()
+        assert centered.pointwise(x, y, z).abs().max() > 0
+        assert all(torch.equal(a, b) for a, b in zip(frozen, centered.initial.parameters()))
+        assert all(p.grad is None for p in centered.initial.parameters())
+        restored = cls(2, 3, 4, hidden=(16, 8), zero_init=True, centered=True)
+        restored.load_state_dict(centered.state_dict())  # the frozen copy is part of the state
+        torch.testing.assert_close(restored.pointwise(x, y, z), centered.pointwise(x, y, z))

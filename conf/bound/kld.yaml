@@ -8,3 +8,4 @@ glu_layers: 0
 glu_gates: 256
 activation: relu
 zero_init: true           # the untrained critic outputs "no information"; false: PyTorch default init (docs/results/diagnosis.md)
+centered: false           # with zero_init: PyTorch init minus a frozen copy of it, T still starts at "no information" (docs/mi_benchmark.md, held-out)

@@ -118,6 +118,7 @@ class BenchConfig:
     activation: str = "relu"
     zero_init: bool = True  # the critics' output layer starts at "no information" (the RL default)
     init_gain: float = 0.0  # with zero_init: its initial weights x this instead of zeros
+    centered: bool = False  # with zero_init: PyTorch init minus a frozen copy of it (bounds._CriticBound)
 
     def bound_kwargs(self, name: str) -> dict:
         """Constructor kwargs for bound ``name`` (the network used in the table)."""
@@ -128,7 +129,7 @@ class BenchConfig:
             "glu_gates": self.glu_gates,
         }
         if BOUNDS[name].needs_x_neg:  # the critic bounds
-            kwargs.update(zero_init=self.zero_init, init_gain=self.init_gain)
+            kwargs.update(zero_init=self.zero_init, init_gain=self.init_gain, centered=self.centered)
         return kwargs
 
 
@@ -321,6 +322,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
                    help="KLD/JSD critics start from PyTorch's init, not at 'no information'")
     p.add_argument("--init-gain", type=float, default=d.init_gain,
                    help="with zero init: the critic's initial output weights x this instead of zeros")
+    p.add_argument("--centered", action="store_true",
+                   help="with zero init: PyTorch's init minus a frozen copy of it (T starts at 'no information')")
     p.add_argument("--eval-z", type=int, default=d.eval_z, help="held-out z values")
     p.add_argument("--eval-k", type=int, default=d.eval_k, help="(x, y) draws per held-out z")
     p.add_argument("--threads", type=int, default=1, help="torch threads")
@@ -358,6 +361,7 @@ def main(argv: Sequence[str] | None = None) -> list[dict]:
         eval_k=a.eval_k,
         zero_init=a.zero_init,
         init_gain=a.init_gain,
+        centered=a.centered,
     )
     if a.hidden is not None:
         cfg.hidden = {b: tuple(a.hidden) for b in BOUNDS}
