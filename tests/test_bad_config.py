@@ -52,6 +52,8 @@ TABLE = [
     (["logger.backends=[mlflow]"], "logger.backends: no backend mlflow; choose from wandb, tensorboard"),
     (["algorithm.scale=gaussian"], "algorithm.scale=gaussian: choose one of state, param"),
     (["bound.activation=sigmoid"], "bound.activation=sigmoid: choose one of relu, elu, tanh, silu"),
+    ([SAC, "algorithm.reward_train=replay"], "algorithm.reward_train=replay: choose one of sample, batch"),
+    ([*HER, "algorithm.reward_train=epoch"], "algorithm.reward_train=epoch: choose one of sample, batch"),
     (["seed=[1"], "seed=[1: not an override Hydra parses"),
     # budgets and rates
     (["collector.total_frames=0"], "collector.total_frames=0: must be a positive integer"),

@@ -19,3 +19,4 @@ clip_return: 50.0             # TD targets clipped to +-1/(1-gamma); null: uncli
 updates_per_frame: 0.4        # baselines: 40 steps per 2 episodes x 50 steps per worker
 warmup_frames: 0              # frames stored before the first update (at least batch_size)
 reward_update_every: 1        # with an intrinsic reward: train it on every k-th sample
+reward_train: sample          # ... (sample), or once on each collected batch (batch); see conf/algorithm/sac.yaml

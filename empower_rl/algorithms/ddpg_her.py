@@ -31,7 +31,7 @@ from torchrl.modules import MLP
 from torchrl.objectives import DDPGLoss, SoftUpdate
 from torchrl.objectives.value import TD0Estimator
 
-from empower_rl.algorithms.replay import FilledRows, ReplayLearner, check_whole_episodes, storable
+from empower_rl.algorithms.replay import FilledRows, ReplayLearner, RewardTrain, check_whole_episodes, storable
 from empower_rl.errors import ConfigError
 from empower_rl.envs import action_bounds
 from empower_rl.nets import ActionBox, InputNorm, in_features
@@ -143,6 +143,8 @@ class DDPGHER(ReplayLearner):
         target_update_every: optimizer steps between polyak updates of the targets.
         warmup_frames: frames stored before the first update.
         reward_update_every: with an intrinsic reward, train its networks on every k-th sample.
+        reward_train: when they train: ``"sample"`` (on replay samples) or ``"batch"`` (once
+            on each collected batch) (:class:`~empower_rl.algorithms.replay.ReplayLearner`).
 
     Example:
         >>> algo = DDPGHER(observation_spec=env.observation_spec, action_spec=env.action_spec,
@@ -175,10 +177,12 @@ class DDPGHER(ReplayLearner):
         target_update_every: int = 40,
         warmup_frames: int = 0,
         reward_update_every: int = 1,
+        reward_train: RewardTrain = "sample",
         device: str | torch.device = "cpu",
     ) -> None:
         super().__init__(reward=reward, env=env, batch_size=batch_size, updates_per_frame=updates_per_frame,
-                         warmup_frames=warmup_frames, reward_update_every=reward_update_every, device=device)
+                         warmup_frames=warmup_frames, reward_update_every=reward_update_every,
+                         reward_train=reward_train, device=device)
         have = set(observation_spec.keys(True))
         if GOAL not in have or ACHIEVED not in have:
             raise ConfigError(

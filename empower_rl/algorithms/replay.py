@@ -9,8 +9,19 @@ samples (``reward_data = "replay"``, algorithms/base.py). Per collected batch::
     warm-up      nothing more until the buffer holds max(warmup_frames, batch_size)
     credit       updates_per_frame * frames optimizer steps (fractions carried over)
     each step    sample [batch_size] -> rewards recomputed by the current networks (one
-                 path: ``recompute``) -> every reward_update_every-th sample trains the
-                 reward networks -> ``step(sample)``, the algorithm's own losses
+                 path: ``recompute``) -> (``reward_train="sample"``) every
+                 reward_update_every-th sample trains the reward networks -> ``step(sample)``,
+                 the algorithm's own losses
+
+When the reward networks train (``reward_train``, through the one ``update_reward`` path):
+
+- ``"sample"`` (the default): on every ``reward_update_every``-th replay sample, before the
+  algorithm's step on it: 0.25 x 3,000 = 750 critic steps of 256 per SAC batch, about half of
+  SAC's time (docs/benchmarks.md, "SAC");
+- ``"batch"``: once on each collected batch (warm-up batches included), before it is stored,
+  as PPO does: ``epochs`` passes of ``minibatch_size`` (3 critic steps of 1,000 per 3,000
+  frames). The samples are then only evaluated; since the networks change between collected
+  batches only, each sample's rewards are still those of the current networks.
 
 A subclass supplies the buffer (``make_buffer``) and ``step``, and may adjust what is stored
 (``store``: HER checks whole episodes and folds the inputs into its normalizer).
@@ -28,9 +39,10 @@ from __future__ import annotations
 
 import abc
 import json
+import typing
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -39,6 +51,10 @@ from torchrl.data.replay_buffers.checkpointers import StorageCheckpointerBase
 
 from empower_rl.algorithms.base import Algorithm
 from empower_rl.errors import ConfigError
+
+#: when the reward networks train (module docstring); "sample" is today's schedule
+RewardTrain = Literal["sample", "batch"]
+REWARD_TRAIN: tuple[str, ...] = typing.get_args(RewardTrain)
 
 
 def storable(batch: TensorDictBase) -> TensorDictBase:
@@ -107,7 +123,9 @@ class ReplayLearner(Algorithm):
         batch_size: transitions per sample.
         updates_per_frame: optimizer steps per collected frame (update-to-data ratio).
         warmup_frames: frames stored before the first update (at least ``batch_size``).
-        reward_update_every: train the reward networks on every k-th sample.
+        reward_update_every: train the reward networks on every k-th sample (``reward_train="sample"``).
+        reward_train: ``"sample"``: on replay samples; ``"batch"``: once on each collected batch
+            (module docstring). Rewards are recomputed on every sample either way.
         device: where samples and networks live.
 
     A subclass sets ``self.policy`` and ``self.optimizer`` and implements :meth:`make_buffer`
@@ -118,10 +136,13 @@ class ReplayLearner(Algorithm):
 
     def __init__(self, *, reward=None, env: Mapping[str, Any] | None = None, batch_size: int = 256,
                  updates_per_frame: float = 0.25, warmup_frames: int = 0, reward_update_every: int = 1,
-                 device: str | torch.device = "cpu") -> None:
+                 reward_train: RewardTrain = "sample", device: str | torch.device = "cpu") -> None:
         super().__init__(reward=reward, env=env)
+        if reward_train not in REWARD_TRAIN:  # train.py refuses it earlier (config.check_settings)
+            raise ValueError(f"reward_train={reward_train!r}: choose one of {', '.join(REWARD_TRAIN)}")
         self.batch_size, self.updates_per_frame = batch_size, updates_per_frame
         self.warmup_frames, self.reward_update_every = warmup_frames, reward_update_every
+        self.reward_train = reward_train
         self.device = torch.device(device)
         self.steps = 0  # optimizer steps taken
         self._credit = 0.0  # fractional optimizer steps carried to the next batch
@@ -155,17 +176,22 @@ class ReplayLearner(Algorithm):
 
     def update(self, batch: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
         """Store ``batch`` ``[num_envs, T]``; then ``updates_per_frame * batch.numel()`` steps,
-        each on a fresh sample whose rewards the current networks recompute, the reward
-        networks training on every ``reward_update_every``-th of them."""
+        each on a fresh sample whose rewards the current networks recompute. The reward
+        networks train on every ``reward_update_every``-th sample (``reward_train="sample"``)
+        or once on ``batch`` before it is stored (``"batch"``)."""
+        rewards = Mean()
+        if self.reward_train == "batch":
+            rewards.add(self.update_reward(batch, frames=frames))
         self.buffer.extend(self.store(batch))
         if len(self.buffer) < max(self.warmup_frames, self.batch_size):
-            return {"train/buffer_size": float(len(self.buffer))}
+            return {**rewards.means(), "train/buffer_size": float(len(self.buffer))}
         self._credit += self.updates_per_frame * batch.numel()
         n_updates, self._credit = int(self._credit), self._credit - int(self._credit)
-        algo, rewards = Mean(), Mean()
+        on_samples = self.reward_train == "sample"
+        algo = Mean()
         for i in range(n_updates):
             sample = self.sample()
-            if i % self.reward_update_every == 0:
+            if on_samples and i % self.reward_update_every == 0:
                 rewards.add(self.update_reward(sample, frames=frames))
             algo.add(self.step(sample))
         return {**algo.means(), **rewards.means(),

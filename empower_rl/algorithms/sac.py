@@ -19,7 +19,7 @@ from torchrl.data import Composite, LazyTensorStorage, TensorDictReplayBuffer, T
 from torchrl.modules import MLP, ValueOperator
 from torchrl.objectives import SACLoss, SoftUpdate
 
-from empower_rl.algorithms.replay import FilledRows, ReplayLearner
+from empower_rl.algorithms.replay import FilledRows, ReplayLearner, RewardTrain
 from empower_rl.nets import in_features, tanh_normal_actor
 
 # metric name -> SACLoss output key
@@ -42,6 +42,9 @@ class SAC(ReplayLearner):
         updates_per_frame: optimizer steps per collected frame (update-to-data ratio).
         warmup_frames: frames stored before the first update.
         reward_update_every: train the intrinsic-reward networks on every k-th sample.
+        reward_train: when they train: ``"sample"`` (on replay samples) or ``"batch"`` (once
+            on each collected batch); rewards are recomputed on every sample either way
+            (:class:`~empower_rl.algorithms.replay.ReplayLearner`).
 
     Example:
         >>> sac = SAC(observation_spec=env.observation_spec, action_spec=env.action_spec,
@@ -68,10 +71,12 @@ class SAC(ReplayLearner):
         updates_per_frame: float = 0.25,
         warmup_frames: int = 10_000,
         reward_update_every: int = 1,
+        reward_train: RewardTrain = "sample",
         device: str | torch.device = "cpu",
     ) -> None:
         super().__init__(reward=reward, env=env, batch_size=batch_size, updates_per_frame=updates_per_frame,
-                         warmup_frames=warmup_frames, reward_update_every=reward_update_every, device=device)
+                         warmup_frames=warmup_frames, reward_update_every=reward_update_every,
+                         reward_train=reward_train, device=device)
         keys = list(policy_keys)
         n_in = sum(in_features(observation_spec, keys).values())
         n_act = action_spec.shape[-1]
