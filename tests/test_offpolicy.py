@@ -95,6 +95,54 @@ def test_replay_samples_carry_intrinsic_rewards_of_the_current_networks(make_cfg
     assert (second.mean() < first.mean())  # ICM's forward model improved on those transitions
 
 
+@pytest.mark.parametrize("reward_train,every", [("sample", 1), ("sample", 5), ("batch", 1)])
+def test_reward_train_sets_what_trains_when_and_samples_carry_the_current_networks_rewards(
+        make_cfg, env, reward_train, every):
+    """``reward_train=sample``: one reward-network step per ``reward_update_every``-th replay
+    sample; ``batch``: one per collected batch (its 100 frames < minibatch_size), warm-up batch
+    included. Either way every sample the algorithm steps on carries the rewards of the
+    networks of that moment, not the stale ones stored at collection."""
+    torch.manual_seed(0)
+    reward = reward_pipeline(make_cfg, "icm", env, "reward.components.icm.zero_init=false")
+    sac = algorithm(make_cfg, "sac", env, "algorithm.batch_size=16", "algorithm.warmup_frames=250",
+                    "algorithm.updates_per_frame=0.25", f"algorithm.reward_update_every={every}",
+                    f"algorithm.reward_train={reward_train}", reward=reward)
+    icm = reward.components[0]
+    steps = []
+    icm.optimizer().register_step_post_hook(lambda *_: steps.append(1))
+    checked = []
+    sample = sac.sample
+
+    def checked_sample(**kw):  # what the replay loop draws, compared before the step uses it
+        out, info = sample(return_info=True)
+        idx = torch.as_tensor(info["index"])
+        stored = sac.buffer.storage.get(idx).get(("next", "intrinsic", "icm"))
+        with torch.no_grad():
+            current = icm.errors(out)
+        torch.testing.assert_close(out.get(("next", "intrinsic", "icm")), current)
+        checked.append(not torch.allclose(out.get(("next", "intrinsic", "icm")), stored))
+        return (out, info) if kw.get("return_info") else out
+
+    sac.sample = checked_sample
+    per_batch = []
+    for i in range(3):  # 100 frames each; the first two are warm-up
+        env.set_seed(i)
+        with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
+            rollout = env.rollout(STEPS, sac.policy, break_when_any_done=False)
+        before = len(steps)
+        metrics = sac.update(reward.apply(rollout))
+        n_updates = int(metrics.get("train/updates", 0))
+        per_batch.append((len(steps) - before, n_updates))
+        assert ("loss/icm" in metrics) == (reward_train == "batch" or n_updates > 0)
+    if reward_train == "sample":
+        assert per_batch == [(0, 0), (0, 0), (-(-25 // every), 25)]
+    else:
+        assert per_batch == [(1, 0), (1, 0), (1, 25)]
+    # recomputed: once trained, the networks' values differ from those stored at collection
+    # (schedule "sample" first trains on the first sample, after drawing it)
+    assert len(checked) == 25 and all(checked[1 if reward_train == "sample" else 0:])
+
+
 def synthetic_episodes(n_episodes: int, steps: int = 10, dx: float = 0.01) -> TensorDict:
     """Episodes ``[n_episodes * steps]`` whose object moves ``dx`` along x per step, with a
     fixed far-away goal (reward 0): a substituted future goal k steps ahead is k·dx away."""
