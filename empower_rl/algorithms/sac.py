@@ -96,7 +96,9 @@ class SAC(ReplayLearner):
         # and a trained one have the same state_dict keys (checkpoints load into fresh ones)
         _ = self.loss.target_entropy
         self.target_updater = SoftUpdate(self.loss, tau=tau)
-        self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=lr)
+        # foreach: the same arithmetic as the per-tensor loop PyTorch picks on CPU (bitwise equal
+        # weights after 200 updates), 0.87 -> 0.66 ms a step (docs/benchmarks.md, "SAC")
+        self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=lr, foreach=True)
         self.buffer = self.make_buffer()
 
     def make_buffer(self) -> TensorDictReplayBuffer:

@@ -114,7 +114,8 @@ class IntrinsicReward(Transform, abc.ABC):
     # -- training ---------------------------------------------------------------------
     def optimizer(self) -> torch.optim.Optimizer:
         if self._optimizer is None:
-            self._optimizer = torch.optim.Adam(self.parameters(), lr=self.lr)
+            # foreach: the per-tensor loop's arithmetic (bitwise equal weights), fewer calls
+            self._optimizer = torch.optim.Adam(self.parameters(), lr=self.lr, foreach=True)
         return self._optimizer
 
     def _minibatches(self, flat: TensorDictBase, size: int):
