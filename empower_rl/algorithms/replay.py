@@ -23,6 +23,10 @@ When the reward networks train (``reward_train``, through the one ``update_rewar
   frames). The samples are then only evaluated; since the networks change between collected
   batches only, each sample's rewards are still those of the current networks.
 
+The seconds each phase took per collected batch are logged as ``perf/sample_s``,
+``perf/recompute_s``, ``perf/reward_train_s`` and ``perf/policy_update_s`` (:class:`Timer`;
+``python -m empower_rl.analysis.bench --sections sac`` reads them).
+
 A subclass supplies the buffer (``make_buffer``) and ``step``, and may adjust what is stored
 (``store``: HER checks whole episodes and folds the inputs into its normalizer).
 
@@ -38,7 +42,9 @@ left alone (they update on collected batches only, in ``RewardModule.apply``).
 from __future__ import annotations
 
 import abc
+import contextlib
 import json
+import time
 import typing
 from collections.abc import Mapping
 from pathlib import Path
@@ -115,6 +121,26 @@ class Mean:
         return {key: value / self.counts[key] for key, value in self.sums.items()}
 
 
+class Timer:
+    """Seconds per named phase of one ``update``, logged as ``perf/<phase>_s`` (per collected
+    batch): ``sample`` (the buffer's draw, HER's relabelling), ``recompute``, ``reward_train``,
+    ``policy_update`` (the algorithm's losses, optimizer and target updates)."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+
+    @contextlib.contextmanager
+    def __call__(self, phase: str):
+        tic = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[phase] = self.seconds.get(phase, 0.0) + time.perf_counter() - tic
+
+    def metrics(self) -> dict[str, float]:
+        return {f"perf/{phase}_s": seconds for phase, seconds in self.seconds.items()}
+
+
 class ReplayLearner(Algorithm):
     """Base of the replay algorithms (module docstring).
 
@@ -145,6 +171,7 @@ class ReplayLearner(Algorithm):
         self.reward_train = reward_train
         self.device = torch.device(device)
         self.steps = 0  # optimizer steps taken
+        self._timer = Timer()  # the phases of the current update
         self._credit = 0.0  # fractional optimizer steps carried to the next batch
 
     @abc.abstractmethod
@@ -170,8 +197,11 @@ class ReplayLearner(Algorithm):
 
     def sample(self, *, return_info: bool = False):
         """A sample ``[batch_size]`` with recomputed rewards (and the buffer's info: indices)."""
-        sample, info = self.buffer.sample(return_info=True)
-        sample = self.recompute(sample.to(self.device))
+        with self._timer("sample"):
+            sample, info = self.buffer.sample(return_info=True)
+            sample = sample.to(self.device)
+        with self._timer("recompute"):
+            sample = self.recompute(sample)
         return (sample, info) if return_info else sample
 
     def update(self, batch: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
@@ -179,12 +209,14 @@ class ReplayLearner(Algorithm):
         each on a fresh sample whose rewards the current networks recompute. The reward
         networks train on every ``reward_update_every``-th sample (``reward_train="sample"``)
         or once on ``batch`` before it is stored (``"batch"``)."""
-        rewards = Mean()
+        rewards, timer = Mean(), Timer()
+        self._timer = timer
         if self.reward_train == "batch":
-            rewards.add(self.update_reward(batch, frames=frames))
+            with timer("reward_train"):
+                rewards.add(self.update_reward(batch, frames=frames))
         self.buffer.extend(self.store(batch))
         if len(self.buffer) < max(self.warmup_frames, self.batch_size):
-            return {**rewards.means(), "train/buffer_size": float(len(self.buffer))}
+            return {**rewards.means(), **timer.metrics(), "train/buffer_size": float(len(self.buffer))}
         self._credit += self.updates_per_frame * batch.numel()
         n_updates, self._credit = int(self._credit), self._credit - int(self._credit)
         on_samples = self.reward_train == "sample"
@@ -192,9 +224,11 @@ class ReplayLearner(Algorithm):
         for i in range(n_updates):
             sample = self.sample()
             if on_samples and i % self.reward_update_every == 0:
-                rewards.add(self.update_reward(sample, frames=frames))
-            algo.add(self.step(sample))
-        return {**algo.means(), **rewards.means(),
+                with timer("reward_train"):
+                    rewards.add(self.update_reward(sample, frames=frames))
+            with timer("policy_update"):
+                algo.add(self.step(sample))
+        return {**algo.means(), **rewards.means(), **timer.metrics(),
                 "train/buffer_size": float(len(self.buffer)), "train/updates": float(n_updates)}
 
     def get_extra_state(self) -> dict:
