@@ -17,6 +17,13 @@ alike; ratios are to the first row of the section):
   ``reward=empowerment_icm``, on each backend.
 - ``sb3``: stable-baselines3 PPO with the same networks and sizes on the same task, from
   the gymnasium class (needs the ``bench`` extra).
+- ``sac``: ``train.run`` end to end with ``algorithm=sac reward=empowerment_icm`` under each
+  ``algorithm.reward_train`` schedule (``--sac-frames`` each, the first batch only stored and
+  dropped), beside PPO with the same reward (the default job's algorithm); then where a SAC
+  batch's time goes, read from the same runs' ``perf/*_s`` metrics (collect, sampling,
+  reward recompute, reward training, SAC's losses and steps).
+
+    python -m empower_rl.analysis.bench --env fetch_sphere --sections sac --rounds 2
 
 A benchmark prints; it never asserts a time.
 """
@@ -39,7 +46,7 @@ from omegaconf import OmegaConf
 
 from empower_rl.config import CONF_DIR
 
-SECTIONS = ("envs", "collect", "train", "sb3")
+SECTIONS = ("envs", "collect", "train", "sb3", "sac")
 
 
 def env_cfg(env: str, **overrides) -> dict:
@@ -173,8 +180,9 @@ def collect_section(env: str, batches: int, cores: int) -> dict[str, Callable[[]
 
 
 # -- train -----------------------------------------------------------------------------
-def train_rate(env: str, overrides: list[str], frames: int) -> float:
-    """Steady-state frames/s of ``train.run`` (first batch dropped), from its CSV."""
+def train_run(env: str, overrides: list[str], frames: int) -> tuple[float, dict[str, float]]:
+    """Steady-state frames/s of ``train.run`` (first batch dropped), from its CSV, and the mean
+    seconds per batch of each ``perf/<phase>_s`` metric it logged over the same batches."""
     import tempfile
     from pathlib import Path
 
@@ -185,10 +193,19 @@ def train_rate(env: str, overrides: list[str], frames: int) -> float:
                                            "checkpoint_every_frames=null", f"collector.total_frames={frames}", *overrides])
     with tempfile.TemporaryDirectory() as run_dir:
         run(cfg, run_dir=run_dir)
-        rows = (Path(run_dir) / "csv/scalars/perf/frames_per_s.csv").read_text().split()
-    rates = [float(r.split(",")[1]) for r in rows][1:]
+        perf = {path.stem: [(int(r.split(",")[0]), float(r.split(",")[1])) for r in path.read_text().split()]
+                for path in (Path(run_dir) / "csv/scalars/perf").glob("*.csv")}
+    first = perf["frames_per_s"][0][0]  # the first batch's step: start-up (and a SAC warm-up batch)
+    rates = [rate for step, rate in perf.pop("frames_per_s") if step > first]
     per_batch = cfg.collector.frames_per_batch
-    return len(rates) * per_batch / sum(per_batch / r for r in rates)
+    phases = {name.removesuffix("_s"): sum(v for step, v in rows if step > first) / len(rates)
+              for name, rows in perf.items()}
+    return len(rates) * per_batch / sum(per_batch / r for r in rates), phases
+
+
+def train_rate(env: str, overrides: list[str], frames: int) -> float:
+    """Steady-state frames/s of ``train.run`` (first batch dropped), from its CSV."""
+    return train_run(env, overrides, frames)[0]
 
 
 def train_section(env: str, frames: int, cores: int) -> dict[str, Callable[[], float]]:
@@ -218,6 +235,45 @@ def sb3_section(env: str, frames: int) -> dict[str, Callable[[], float]]:
 
     return {f"stable-baselines3 PPO ({n_envs} envs, DummyVecEnv), reward=none": lambda: throughput.sb3(
         frames, n_envs=n_envs, n_steps=3000 // n_envs, batch_size=algo.minibatch_size, epochs=algo.epochs, make=make)}
+
+
+# -- sac -------------------------------------------------------------------------------
+SAC = ["algorithm=sac", "reward=empowerment_icm"]
+#: the phases of a SAC batch, in the order they run (perf/<phase>_s; ReplayLearner's Timer)
+SAC_PHASES = ("collect", "sample", "recompute", "reward_train", "policy_update")
+
+
+def sac_section(env: str, frames: int, ppo_frames: int, phases: dict[str, list[dict[str, float]]],
+                schedules: list[str]) -> dict[str, Callable[[], float]]:
+    """SAC + Empowerment+ICM under each ``reward_train`` schedule, its first batch only stored
+    (``warmup_frames`` = one batch), then PPO with the same reward; each SAC run's per-phase
+    seconds per batch are appended to ``phases``."""
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        per_batch = compose("config", overrides=[f"env={env}"]).collector.frames_per_batch
+
+    def sac(schedule: str) -> float:
+        rate, seconds = train_run(env, [*SAC, f"algorithm.reward_train={schedule}",
+                                        f"algorithm.warmup_frames={per_batch}"], frames)
+        phases.setdefault(f"SAC, reward_train={schedule}", []).append(seconds)
+        return rate
+
+    rows = {f"SAC, reward_train={schedule}": (lambda schedule=schedule: sac(schedule)) for schedule in schedules}
+    rows["PPO, reward=empowerment_icm (the default job's algorithm)"] = lambda: train_rate(
+        env, ["reward=empowerment_icm"], ppo_frames)
+    return rows
+
+
+def phase_table(phases: dict[str, list[dict[str, float]]]) -> str:
+    """Seconds per collected batch of each phase (medians over the rounds) and their share."""
+    lines = ["| run | " + " | ".join(SAC_PHASES) + " | other | total s/batch |",
+             "|---|" + "---|" * (len(SAC_PHASES) + 2)]
+    for name, runs in phases.items():
+        med = {k: statistics.median(r.get(k, 0.0) for r in runs) for k in (*SAC_PHASES, "update")}
+        total = med["collect"] + med["update"]
+        other = med["update"] - sum(med[k] for k in SAC_PHASES[1:])
+        cells = [f"{med[k]:.2f} ({100 * med[k] / total:.0f} %)" for k in SAC_PHASES]
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {other:.2f} ({100 * other / total:.0f} %) | {total:.2f} |")
+    return "\n".join(lines)
 
 
 # -- driver ----------------------------------------------------------------------------
@@ -250,6 +306,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--steps", type=int, default=100, help="steps per measurement of the 'envs' section")
     parser.add_argument("--batches", type=int, default=4, help="3,000-frame batches per 'collect' measurement")
     parser.add_argument("--frames", type=int, default=15000, help="frames per 'train' / 'sb3' measurement")
+    parser.add_argument("--sac-frames", type=int, default=9000,
+                        help="frames per 'sac' SAC measurement (the first batch is only stored, and dropped)")
+    parser.add_argument("--schedules", nargs="+", default=["sample", "batch"],
+                        help="algorithm.reward_train values of the 'sac' section, the first the reference")
     parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--cores", type=int, default=os.cpu_count() or 1, help="physics threads / workers")
     parser.add_argument("--json", help="also write the raw rates here")
@@ -261,7 +321,9 @@ def main(argv: list[str] | None = None) -> None:
         "collect": lambda: collect_section(args.env, args.batches, args.cores),
         "train": lambda: train_section(args.env, args.frames, args.cores),
         "sb3": lambda: sb3_section(args.env, args.frames),
+        "sac": lambda: sac_section(args.env, args.sac_frames, args.frames, phases, args.schedules),
     }
+    phases: dict[str, list[dict[str, float]]] = {}
     sections = {s: builders[s]() for s in args.sections}
     load = os.getloadavg()
     results = measure(sections, args.rounds)
@@ -271,10 +333,18 @@ def main(argv: list[str] | None = None) -> None:
     print(f"\n{args.env}, {args.rounds} rounds, load average at start {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, "
           f"at end {' '.join(f'{x:.2f}' for x in os.getloadavg())}, {os.cpu_count()} cores\n")
     print(table(results, references))
+    if phases:
+        ppo = next((statistics.median(v) for k, v in results["sac"].items() if k.startswith("PPO")), None)
+        if ppo:
+            print("\n" + ", ".join(f"{k}: {statistics.median(v) / ppo:.3f} of PPO's rate"
+                                   for k, v in results["sac"].items() if k.startswith("SAC")))
+        print("\nWhere a SAC batch's time goes (seconds per collected batch, medians over the rounds; "
+              "other: storing the batch, the policy's weight sync):\n")
+        print(phase_table(phases))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"env": args.env, "load_start": load, "load_end": os.getloadavg(), "rates": results,
-                       "references": references}, f, indent=1)
+                       "references": references, "sac_phases": phases}, f, indent=1)
 
 
 if __name__ == "__main__":
