@@ -18,8 +18,9 @@ Who trains the intrinsic-reward networks, and on what, is the algorithm's one de
 answer, :attr:`Algorithm.reward_data`:
 
 - ``"batch"`` (on-policy, PPO): on each collected batch, once, before the policy update;
-- ``"replay"`` (:class:`empower_rl.algorithms.replay.ReplayLearner`: SAC, DDPG+HER): on the
-  replay samples, whose rewards are recomputed by the current networks first.
+- ``"replay"`` (:class:`empower_rl.algorithms.replay.ReplayLearner`: SAC, DDPG+HER): every
+  replay sample's rewards are recomputed by the current networks; the networks train on the
+  samples (``reward_train="sample"``) or once on each collected batch (``"batch"``).
 
 The trainer never trains the reward itself. An algorithm that does not meet the contract
 fails at construction, naming what is missing.

@@ -23,7 +23,10 @@ alike; ratios are to the first row of the section):
   batch's time goes, read from the same runs' ``perf/*_s`` metrics (collect, sampling,
   reward recompute, reward training, SAC's losses and steps).
 
-    python -m empower_rl.analysis.bench --env fetch_sphere --sections sac --rounds 2
+    python -m empower_rl.analysis.bench --env fetch_sphere --sections sac --rounds 2 --sac-profile 100
+
+``--sac-profile N`` then times N single updates phase by phase (SAC's step split into its
+losses' forward, backward, Adam and target update).
 
 A benchmark prints; it never asserts a time.
 """
@@ -263,6 +266,56 @@ def sac_section(env: str, frames: int, ppo_frames: int, phases: dict[str, list[d
     return rows
 
 
+def sac_step_profile(env: str, updates: int) -> str:
+    """Milliseconds per replay update of SAC + Empowerment+ICM (schedule ``sample``), one
+    thread, its phases split finer than ``perf/*_s``: SAC's step into its losses' forward, the
+    backward, Adam and the target update. One 3,000-frame batch of the SAC policy fills the
+    buffer; 5 updates warm up, ``updates`` are timed."""
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from empower_rl.envs import make_env
+    from empower_rl.train import build_pieces
+
+    torch.manual_seed(0)
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        cfg = compose("config", overrides=[f"env={env}", *SAC])
+    env_c, reward, sac = build_pieces(cfg)
+    envs = make_env(env_c, num_envs=cfg.collector.num_envs, seed=0)
+    with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
+        batch = envs.rollout(cfg.collector.frames_per_batch // cfg.collector.num_envs, sac.policy,
+                             break_when_any_done=False)
+    envs.close()
+    sac.buffer.extend(sac.store(reward.apply(batch)))
+    names = ("sample", "recompute", "reward_train", "SAC loss forward", "SAC backward", "Adam", "target update")
+    seconds = dict.fromkeys(names, 0.0)
+    for i in range(updates + 5):
+        stamps = [time.perf_counter()]
+        sample = sac.buffer.sample().to(sac.device)
+        stamps.append(time.perf_counter())
+        sample = sac.recompute(sample)
+        stamps.append(time.perf_counter())
+        sac.update_reward(sample)
+        stamps.append(time.perf_counter())
+        losses = sac.loss(sample)
+        total = losses["loss_actor"] + losses["loss_qvalue"] + losses["loss_alpha"]
+        stamps.append(time.perf_counter())
+        sac.optimizer.zero_grad()
+        total.backward()
+        stamps.append(time.perf_counter())
+        sac.optimizer.step()
+        stamps.append(time.perf_counter())
+        sac.target_updater.step()
+        stamps.append(time.perf_counter())
+        if i >= 5:
+            for name, a, b in zip(names, stamps, stamps[1:]):
+                seconds[name] += b - a
+    whole = sum(seconds.values())
+    lines = ["| phase of one update | ms | share |", "|---|---|---|"]
+    lines += [f"| {name} | {1000 * v / updates:.2f} | {100 * v / whole:.0f} % |" for name, v in seconds.items()]
+    lines.append(f"| one update | {1000 * whole / updates:.2f} | 100 % |")
+    return "\n".join(lines)
+
+
 def phase_table(phases: dict[str, list[dict[str, float]]]) -> str:
     """Seconds per collected batch of each phase (medians over the rounds) and their share."""
     lines = ["| run | " + " | ".join(SAC_PHASES) + " | other | total s/batch |",
@@ -310,6 +363,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="frames per 'sac' SAC measurement (the first batch is only stored, and dropped)")
     parser.add_argument("--schedules", nargs="+", default=["sample", "batch"],
                         help="algorithm.reward_train values of the 'sac' section, the first the reference")
+    parser.add_argument("--sac-profile", type=int, default=0, metavar="UPDATES",
+                        help="with 'sac': also time this many single SAC updates phase by phase")
     parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--cores", type=int, default=os.cpu_count() or 1, help="physics threads / workers")
     parser.add_argument("--json", help="also write the raw rates here")
@@ -341,6 +396,10 @@ def main(argv: list[str] | None = None) -> None:
         print("\nWhere a SAC batch's time goes (seconds per collected batch, medians over the rounds; "
               "other: storing the batch, the policy's weight sync):\n")
         print(phase_table(phases))
+    if "sac" in results and args.sac_profile:
+        print(f"\nOne SAC update, reward_train=sample, {args.sac_profile} updates timed, one thread, "
+              f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}:\n")
+        print(sac_step_profile(args.env, args.sac_profile))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"env": args.env, "load_start": load, "load_end": os.getloadavg(), "rates": results,
