@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from empower_rl.analysis import bench
 
 
@@ -18,3 +20,20 @@ def test_envs_section_runs_and_writes_json(tmp_path, capsys):
     assert all(len(v) == 1 and v[0] > 0 for v in rows.values())
     table = capsys.readouterr().out
     assert "| envs | physics limit (2 threads) |" in table and "| 1.00 |" in table
+
+
+@pytest.mark.slow  # five tiny training runs, ~40 s
+def test_sac_section_runs_each_schedule_beside_ppo_and_breaks_a_batch_down(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    bench.main(["--env", "fetch_sphere", "--sections", "sac", "--rounds", "1", "--sac-frames", "300",
+                "--frames", "200", "--sac-overrides", "debug=tiny", "--json", str(out)])
+    data = json.loads(out.read_text())
+    rows = data["rates"]["sac"]
+    assert list(rows) == ["SAC, reward_train=sample", "SAC, reward_train=batch",
+                          "PPO, reward=empowerment_icm (the default job's algorithm)"]
+    assert all(len(v) == 1 and v[0] > 0 for v in rows.values())
+    phases = data["sac_phases"]
+    assert phases["SAC, reward_train=sample"][0]["reward_train"] > 0
+    assert all(phases[k][0]["policy_update"] > 0 and phases[k][0]["recompute"] > 0 for k in phases)
+    printed = capsys.readouterr().out
+    assert "of PPO's rate" in printed and "| SAC, reward_train=batch |" in printed

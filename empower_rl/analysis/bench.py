@@ -247,22 +247,22 @@ SAC_PHASES = ("collect", "sample", "recompute", "reward_train", "policy_update")
 
 
 def sac_section(env: str, frames: int, ppo_frames: int, phases: dict[str, list[dict[str, float]]],
-                schedules: list[str]) -> dict[str, Callable[[], float]]:
+                schedules: list[str], overrides: list[str] = ()) -> dict[str, Callable[[], float]]:
     """SAC + Empowerment+ICM under each ``reward_train`` schedule, its first batch only stored
-    (``warmup_frames`` = one batch), then PPO with the same reward; each SAC run's per-phase
-    seconds per batch are appended to ``phases``."""
+    (``warmup_frames`` = one batch), then PPO with the same reward, each run with ``overrides``
+    too; each SAC run's per-phase seconds per batch are appended to ``phases``."""
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        per_batch = compose("config", overrides=[f"env={env}"]).collector.frames_per_batch
+        per_batch = compose("config", overrides=[f"env={env}", *SAC, *overrides]).collector.frames_per_batch
 
     def sac(schedule: str) -> float:
-        rate, seconds = train_run(env, [*SAC, f"algorithm.reward_train={schedule}",
+        rate, seconds = train_run(env, [*SAC, *overrides, f"algorithm.reward_train={schedule}",
                                         f"algorithm.warmup_frames={per_batch}"], frames)
         phases.setdefault(f"SAC, reward_train={schedule}", []).append(seconds)
         return rate
 
     rows = {f"SAC, reward_train={schedule}": (lambda schedule=schedule: sac(schedule)) for schedule in schedules}
     rows["PPO, reward=empowerment_icm (the default job's algorithm)"] = lambda: train_rate(
-        env, ["reward=empowerment_icm"], ppo_frames)
+        env, ["reward=empowerment_icm", *overrides], ppo_frames)
     return rows
 
 
@@ -363,6 +363,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="frames per 'sac' SAC measurement (the first batch is only stored, and dropped)")
     parser.add_argument("--schedules", nargs="+", default=["sample", "batch"],
                         help="algorithm.reward_train values of the 'sac' section, the first the reference")
+    parser.add_argument("--sac-overrides", nargs="*", default=[],
+                        help="config overrides of every 'sac' run (e.g. debug=tiny, for a quick check)")
     parser.add_argument("--sac-profile", type=int, default=0, metavar="UPDATES",
                         help="with 'sac': also time this many single SAC updates phase by phase")
     parser.add_argument("--rounds", type=int, default=2)
@@ -376,7 +378,8 @@ def main(argv: list[str] | None = None) -> None:
         "collect": lambda: collect_section(args.env, args.batches, args.cores),
         "train": lambda: train_section(args.env, args.frames, args.cores),
         "sb3": lambda: sb3_section(args.env, args.frames),
-        "sac": lambda: sac_section(args.env, args.sac_frames, args.frames, phases, args.schedules),
+        "sac": lambda: sac_section(args.env, args.sac_frames, args.frames, phases, args.schedules,
+                                   args.sac_overrides),
     }
     phases: dict[str, list[dict[str, float]]] = {}
     sections = {s: builders[s]() for s in args.sections}
