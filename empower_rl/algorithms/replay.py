@@ -17,7 +17,7 @@ When the reward networks train (``reward_train``, through the one ``update_rewar
 
 - ``"sample"`` (the default): on every ``reward_update_every``-th replay sample, before the
   algorithm's step on it: 0.25 x 3,000 = 750 critic steps of 256 per SAC batch, about half of
-  SAC's time (docs/benchmarks.md, "SAC");
+  SAC's time (docs/benchmarks.md, "SAC with intrinsic rewards");
 - ``"batch"``: once on each collected batch (warm-up batches included), before it is stored,
   as PPO does: ``epochs`` passes of ``minibatch_size`` (3 critic steps of 1,000 per 3,000
   frames). The samples are then only evaluated; since the networks change between collected

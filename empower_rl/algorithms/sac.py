@@ -97,7 +97,7 @@ class SAC(ReplayLearner):
         _ = self.loss.target_entropy
         self.target_updater = SoftUpdate(self.loss, tau=tau)
         # foreach: the same arithmetic as the per-tensor loop PyTorch picks on CPU (bitwise equal
-        # weights after 200 updates), 0.87 -> 0.66 ms a step (docs/benchmarks.md, "SAC")
+        # weights after 200 updates), 0.87 -> 0.66 ms a step (docs/benchmarks.md, "SAC with intrinsic rewards")
         self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=lr, foreach=True)
         self.buffer = self.make_buffer()
 
