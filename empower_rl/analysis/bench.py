@@ -325,7 +325,8 @@ def phase_table(phases: dict[str, list[dict[str, float]]]) -> str:
         total = med["collect"] + med["update"]
         other = med["update"] - sum(med[k] for k in SAC_PHASES[1:])
         cells = [f"{med[k]:.2f} ({100 * med[k] / total:.0f} %)" for k in SAC_PHASES]
-        lines.append(f"| {name} | " + " | ".join(cells) + f" | {other:.2f} ({100 * other / total:.0f} %) | {total:.2f} |")
+        cells.append(f"{other:.2f} ({100 * other / total:.0f} %)")
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {total:.2f} |")
     return "\n".join(lines)
 
 
