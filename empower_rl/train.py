@@ -5,7 +5,8 @@
     update         the algorithm (algorithms/base.py): PPO trains the reward networks on the
                    batch, then its epochs; a replay learner stores the batch and trains both
                    on samples whose rewards it recomputes
-    log            extrinsic return and success (the headline), losses, frames/s
+    log            extrinsic return and success (the headline), losses, frames/s, and where the
+                   batch's wall time went: perf/<phase>_s, perf/other_s (empower_rl/timing.py)
     checkpoint     every ``checkpoint_every_frames`` and ``checkpoint_every_minutes``, at the
                    end, and at the next batch after SIGTERM/SIGUSR1/SIGUSR2 (empower_rl.stopping)
 """
@@ -36,6 +37,7 @@ from empower_rl.guards import check_finite
 from empower_rl.logging import RunLogger
 from empower_rl.rewards import MissingKeyError
 from empower_rl.stopping import StopSignals
+from empower_rl.timing import Timer, breakdown, pop_phases
 
 
 def build(node: DictConfig, **kwargs):
@@ -126,13 +128,16 @@ def keeps_replay(cfg: DictConfig, algorithm: Algorithm) -> bool:
     return bool(cfg.get("checkpoint_replay", True)) and algorithm.buffer is not None
 
 
-def update(batch: TensorDictBase, reward, algorithm: Algorithm, *, frames: int) -> tuple[TensorDictBase, dict[str, float]]:
-    """Intrinsic rewards on the collected batch (statistics folded in once per batch), then
-    the algorithm's update, which trains the reward networks too (``reward_data``)."""
+def update(batch: TensorDictBase, reward, algorithm: Algorithm, *, frames: int,
+           timer: Timer | None = None) -> tuple[TensorDictBase, dict[str, float]]:
+    """Intrinsic rewards on the collected batch (statistics folded in once per batch; timed as
+    ``reward_compute`` on ``timer``), then the algorithm's update, which trains the reward
+    networks too (``reward_data``) and reports its own phases (empower_rl/timing.py)."""
     # non-finite values stop the run where they first appear (guards.py), before a reward
     # or a loss reads them and before a NaN weight is ever checkpointed
     check_finite(batch, where="collected batch", frames=frames)
-    batch = reward.apply(batch, frames=frames)
+    with (timer or Timer())("reward_compute"):
+        batch = reward.apply(batch, frames=frames)
     metrics = algorithm.update(batch, frames=frames)
     check_finite(metrics, where="losses", frames=frames, prefix="loss/")
     return batch, metrics
@@ -206,6 +211,7 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     every = Every(cfg.checkpoint_every_frames, frames), Every(ev.every_frames, frames)
     clock = Clock(cfg.get("checkpoint_every_minutes"))
     tic, metrics = time.perf_counter(), {}
+    mark = tic  # where the batch's wall time (perf/batch_s) starts: the previous batch's end
     with signals:  # through shutdown too: a second signal exits at once even if shutdown hangs
         try:
             with StopSignals.ignored():  # the workers leave the stop signals to this process
@@ -218,6 +224,7 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
             logger.open_progress()  # after the workers started: one bar, not broken by their start-up
             batches = iter(collector)
             while signals.received is None:
+                timer = Timer()  # the batch's phases, perf/<phase>_s (empower_rl/timing.py)
                 try:
                     batch = next(batches)  # collect
                 except StopIteration:
@@ -233,22 +240,32 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                     raise WorkerDied(f"collector {which.replace(' (', ' died (', 1)} at frame {frames}; "
                                      f"{_kept(run_dir, saved_at)}; continue with resume=auto") from None
                 collected = time.perf_counter()
-                batch, metrics = update(batch.to(cfg.device), reward, algorithm, frames=frames)
+                timer.add("collect", collected - tic)
+                batch, metrics = update(batch.to(cfg.device), reward, algorithm, frames=frames, timer=timer)
                 collector.update_policy_weights_()
                 frames += batch.numel()
                 toc = time.perf_counter()
                 metrics.update(episode_metrics(batch, env_cfg.get("success_key")))
-                metrics.update({"perf/frames_per_s": batch.numel() / (toc - tic),
-                                "perf/collect_s": collected - tic, "perf/update_s": toc - collected})
+                metrics.update({"perf/frames_per_s": batch.numel() / (toc - tic), "perf/update_s": toc - collected})
                 if evaluate is not None and (every[1].due(frames) or frames >= col.total_frames):
-                    metrics.update(evaluate(algorithm.policy))
-                    if ev.get("video"):
-                        logger.log_videos(evaluate.videos(algorithm.policy, run_dir / "videos", frames=frames),
-                                          step=frames)
+                    with timer("evaluation"):
+                        metrics.update(evaluate(algorithm.policy))
+                        if ev.get("video"):
+                            logger.log_videos(evaluate.videos(algorithm.policy, run_dir / "videos", frames=frames),
+                                              step=frames)
+                timed = pop_phases(metrics)  # the algorithm's phases: logged with the breakdown below
                 logger.log(metrics, step=frames)  # log
                 logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in PROGRESS if k in metrics})
-                if every[0].due(frames) | clock.due():  # checkpoint (both periods advance)
-                    save()
+                # checkpoint (both periods advance), after the log: a checkpoint never gets ahead of the logs
+                if every[0].due(frames) | clock.due() or frames >= col.total_frames:
+                    with timer("checkpoint"):
+                        save()
+                # the batch's time breakdown, its checkpoint included: one row per phase
+                now = time.perf_counter()
+                perf = breakdown(now - mark, timed, timer.metrics())
+                mark = now
+                logger.log(perf, step=frames)
+                metrics.update(perf)
                 tic = time.perf_counter()
             save()  # the end, or the stop signal's safe point
         except KeyboardInterrupt:

@@ -22,6 +22,7 @@ from torchrl.objectives.value import GAE
 
 from empower_rl.algorithms.base import Algorithm
 from empower_rl.nets import InputNorm, in_features, tanh_normal_actor
+from empower_rl.timing import Timer
 
 
 # metric name -> ClipPPOLoss output key
@@ -132,7 +133,20 @@ class PPO(Algorithm):
     def update(self, batch: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
         """The reward networks' update on ``batch`` ``[num_envs, T]`` (its rewards already
         mixed by the trainer), then PPO epochs over it; returns mean losses."""
-        out = self.update_reward(batch, frames=frames)
+        timer = Timer()  # perf/reward_train_s, perf/policy_update_s (empower_rl/timing.py)
+        with timer("reward_train"):
+            out = self.update_reward(batch, frames=frames)
+        with timer("policy_update"):
+            sums, steps = self._epochs(batch)
+        out.update({name: value / steps for name, value in sums.items()})
+        out["train/action_scale"] = float(batch.get("scale").mean()) if "scale" in batch.keys() else float("nan")
+        # actions pinned at the bounds: a TanhNormal entropy estimate far below zero means this
+        out["train/action_saturated"] = float((batch.get("action").abs() > 0.99).float().mean())
+        return {**out, **timer.metrics()}
+
+    def _epochs(self, batch: TensorDictBase) -> tuple[dict[str, float], int]:
+        """GAE on ``batch`` ``[num_envs, T]``, then the epochs of clipped-PPO minibatch steps;
+        the summed metrics and the number of steps."""
         with torch.no_grad():
             self.advantage(batch)
         flat = batch.reshape(-1)
@@ -153,8 +167,4 @@ class PPO(Algorithm):
                 steps += 1
         if self.input_norm is not None:
             self.input_norm.update(flat)  # for the next batch's collection and update
-        out.update({name: value / steps for name, value in sums.items()})
-        out["train/action_scale"] = float(batch.get("scale").mean()) if "scale" in batch.keys() else float("nan")
-        # actions pinned at the bounds: a TanhNormal entropy estimate far below zero means this
-        out["train/action_saturated"] = float((batch.get("action").abs() > 0.99).float().mean())
-        return out
+        return sums, steps

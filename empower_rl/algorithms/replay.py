@@ -24,7 +24,8 @@ When the reward networks train (``reward_train``, through the one ``update_rewar
   batches only, each sample's rewards are still those of the current networks.
 
 The seconds each phase took per collected batch are logged as ``perf/sample_s``,
-``perf/recompute_s``, ``perf/reward_train_s`` and ``perf/policy_update_s`` (:class:`Timer`;
+``perf/recompute_s``, ``perf/reward_train_s`` and ``perf/policy_update_s`` (the trainer's
+:class:`~empower_rl.timing.Timer`, empower_rl/timing.py, which adds the rest of the batch;
 ``python -m empower_rl.analysis.bench --sections sac`` reads them).
 
 A subclass supplies the buffer (``make_buffer``) and ``step``, and may adjust what is stored
@@ -42,9 +43,7 @@ left alone (they update on collected batches only, in ``RewardModule.apply``).
 from __future__ import annotations
 
 import abc
-import contextlib
 import json
-import time
 import typing
 from collections.abc import Mapping
 from pathlib import Path
@@ -57,6 +56,7 @@ from torchrl.data.replay_buffers.checkpointers import StorageCheckpointerBase
 
 from empower_rl.algorithms.base import Algorithm
 from empower_rl.errors import ConfigError
+from empower_rl.timing import Timer
 
 #: when the reward networks train (module docstring); "sample" is today's schedule
 RewardTrain = Literal["sample", "batch"]
@@ -119,26 +119,6 @@ class Mean:
 
     def means(self) -> dict[str, float]:
         return {key: value / self.counts[key] for key, value in self.sums.items()}
-
-
-class Timer:
-    """Seconds per named phase of one ``update``, logged as ``perf/<phase>_s`` (per collected
-    batch): ``sample`` (the buffer's draw, HER's relabelling), ``recompute``, ``reward_train``,
-    ``policy_update`` (the algorithm's losses, optimizer and target updates)."""
-
-    def __init__(self) -> None:
-        self.seconds: dict[str, float] = {}
-
-    @contextlib.contextmanager
-    def __call__(self, phase: str):
-        tic = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.seconds[phase] = self.seconds.get(phase, 0.0) + time.perf_counter() - tic
-
-    def metrics(self) -> dict[str, float]:
-        return {f"perf/{phase}_s": seconds for phase, seconds in self.seconds.items()}
 
 
 class ReplayLearner(Algorithm):
