@@ -36,6 +36,30 @@ def test_tiny_run_trains_logs_and_checkpoints(tiny_run_and_metrics):
     assert any(k.startswith("policy") for k in state["algorithm"])
 
 
+def test_each_batch_logs_where_its_wall_time_went(tiny_run_and_metrics):
+    """PPO's batches (debug=tiny: 100 and 200, a checkpoint after each, an evaluation at 200)
+    log every phase that ran (empower_rl/timing.py), and the phases with ``other`` make up the
+    batch's wall time: none overlaps another (``other`` >= 0) and they leave little out."""
+    from empower_rl.timing import PHASES
+
+    tiny_run, metrics = tiny_run_and_metrics
+    perf = {p.stem: dict(scalars(tiny_run, f"perf/{p.stem}")) for p in (tiny_run / "csv/scalars/perf").glob("*.csv")}
+    logged = {phase: sorted(perf[f"{phase}_s"]) for phase in PHASES if f"{phase}_s" in perf}
+    assert logged == {"collect": [100, 200], "reward_compute": [100, 200], "reward_train": [100, 200],
+                      "policy_update": [100, 200], "evaluation": [200], "checkpoint": [100, 200]}
+    for step, batch_s in perf["batch_s"].items():
+        phases = {phase: perf[f"{phase}_s"][step] for phase in logged if step in perf[f"{phase}_s"]}
+        assert all(s >= 0 for s in phases.values()), (step, phases)
+        assert sum(phases.values()) + perf["other_s"][step] == pytest.approx(batch_s, rel=1e-9)
+        assert 0 <= perf["other_s"][step] < 0.5 * batch_s, (step, perf["other_s"][step], phases)
+        # the older metrics, from their own time stamps, fit inside the batch
+        busy = perf["collect_s"][step] + perf["update_s"][step]
+        assert busy == pytest.approx(100 / perf["frames_per_s"][step])
+        assert busy + phases.get("evaluation", 0) + phases["checkpoint"] <= batch_s
+        assert phases["reward_compute"] + phases["reward_train"] + phases["policy_update"] <= perf["update_s"][step]
+    assert metrics["perf/batch_s"] == perf["batch_s"][200]  # run returns the last batch's breakdown too
+
+
 @pytest.mark.slow
 def test_resume_continues_from_the_checkpoint_frame_counter(make_cfg, tmp_path, tiny_run):
     first = tiny_run  # resume= reads it; the resumed run writes its own directory
