@@ -37,3 +37,15 @@ def test_sac_section_runs_each_schedule_beside_ppo_and_breaks_a_batch_down(tmp_p
     assert all(phases[k][0]["policy_update"] > 0 and phases[k][0]["recompute"] > 0 for k in phases)
     printed = capsys.readouterr().out
     assert "of PPO's rate" in printed and "| SAC, reward_train=batch |" in printed
+
+
+def test_phase_table_shares_the_every_batch_phases_and_lists_the_sporadic_ones_apart():
+    """Columns in the order the phases run (empower_rl/timing.py), those a run never logged left
+    out; the total is theirs with ``other``; a checkpoint is seconds each, not a share."""
+    runs = {"PPO": [{"collect": 2.0, "reward_compute": 0.5, "reward_train": 1.0, "policy_update": 0.4,
+                     "other": 0.1, "batch": 4.3, "update": 2.0, "frames_per_s": 700.0, "checkpoint (each)": 0.3}]}
+    lines = bench.phase_table(runs).splitlines()
+    assert lines[1] == "|---|---|---|---|---|---|---|---|"
+    assert lines[0] == ("| run | collect | reward_compute | reward_train | policy_update | other | total s/batch "
+                        "| checkpoint (each) s |")
+    assert lines[2] == "| PPO | 2.00 (50 %) | 0.50 (12 %) | 1.00 (25 %) | 0.40 (10 %) | 0.10 (2 %) | 4.00 | 0.30 |"

@@ -14,14 +14,16 @@ alike; ratios are to the first row of the section):
 - ``collect``: a TorchRL collector with the PPO policy in the loop, 3,000-frame batches, per
   collector layout (worker processes x envs x physics threads) and backend.
 - ``train``: ``train.run`` end to end (PPO, the paper's settings) with ``reward=none`` and
-  ``reward=empowerment_icm``, on each backend.
+  ``reward=empowerment_icm``, on each backend; then where a batch of the default job (PPO +
+  Empowerment+ICM, batched, 2 workers) goes, from its ``perf/<phase>_s`` metrics
+  (empower_rl/timing.py: collect, reward compute, reward training, policy update, other).
 - ``sb3``: stable-baselines3 PPO with the same networks and sizes on the same task, from
   the gymnasium class (needs the ``bench`` extra).
 - ``sac``: ``train.run`` end to end with ``algorithm=sac reward=empowerment_icm`` under each
   ``algorithm.reward_train`` schedule (``--sac-frames`` each, the first batch only stored and
   dropped), beside PPO with the same reward (the default job's algorithm); then where a SAC
-  batch's time goes, read from the same runs' ``perf/*_s`` metrics (collect, sampling,
-  reward recompute, reward training, SAC's losses and steps).
+  batch's time goes, read from the same runs' ``perf/*_s`` metrics (collect, reward compute,
+  sampling, reward recompute, reward training, SAC's losses and steps).
 
     python -m empower_rl.analysis.bench --env fetch_sphere --sections sac --rounds 2 --sac-profile 100
 
@@ -48,6 +50,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from empower_rl.config import CONF_DIR
+from empower_rl.timing import PHASES
 
 SECTIONS = ("envs", "collect", "train", "sb3", "sac")
 
@@ -185,7 +188,8 @@ def collect_section(env: str, batches: int, cores: int) -> dict[str, Callable[[]
 # -- train -----------------------------------------------------------------------------
 def train_run(env: str, overrides: list[str], frames: int) -> tuple[float, dict[str, float]]:
     """Steady-state frames/s of ``train.run`` (first batch dropped), from its CSV, and the mean
-    seconds per batch of each ``perf/<phase>_s`` metric it logged over the same batches."""
+    seconds per batch of each ``perf/<phase>_s`` metric it logged over the same batches (the
+    phases of some batches only, :data:`SPORADIC`: seconds each time, as ``"<phase> (each)"``)."""
     import tempfile
     from pathlib import Path
 
@@ -202,7 +206,10 @@ def train_run(env: str, overrides: list[str], frames: int) -> tuple[float, dict[
     rates = [rate for step, rate in perf.pop("frames_per_s") if step > first]
     per_batch = cfg.collector.frames_per_batch
     phases = {name.removesuffix("_s"): sum(v for step, v in rows if step > first) / len(rates)
-              for name, rows in perf.items()}
+              for name, rows in perf.items() if name.removesuffix("_s") not in SPORADIC}
+    for name in SPORADIC:  # the run's last batch writes a checkpoint: not a batch's share of one
+        if times := [v for step, v in perf.get(f"{name}_s", []) if step > first]:
+            phases[f"{name} (each)"] = statistics.mean(times)
     return len(rates) * per_batch / sum(per_batch / r for r in rates), phases
 
 
@@ -211,14 +218,27 @@ def train_rate(env: str, overrides: list[str], frames: int) -> float:
     return train_run(env, overrides, frames)[0]
 
 
-def train_section(env: str, frames: int, cores: int) -> dict[str, Callable[[], float]]:
+#: the ``train`` row of ``python train.py``'s defaults (PPO + Empowerment+ICM, batched, 2 workers)
+DEFAULT_JOB = "PPO, reward=empowerment_icm, batched, {cores} workers x 1 thread"
+
+
+def train_section(env: str, frames: int, cores: int,
+                  phases: dict[str, list[dict[str, float]]]) -> dict[str, Callable[[], float]]:
+    """PPO end to end per reward and layout; each run's per-phase seconds per batch are
+    appended to ``phases``."""
     layouts = {
         f"gymnasium, {cores} workers": ["env.backend=gymnasium"],
         f"batched, {cores} workers x 1 thread": ["env.backend=batched", "env.threads=1"],
         f"batched, 1 process x {cores} threads": ["env.backend=batched", "collector.num_workers=1", f"env.threads={cores}"],
     }
     runs = {f"PPO, reward={r}, {name}": [f"reward={r}", *o] for r in ("none", "empowerment_icm") for name, o in layouts.items()}
-    return {name: (lambda o=o: train_rate(env, o, frames)) for name, o in runs.items()}
+
+    def timed(name: str, overrides: list[str]) -> float:
+        rate, seconds = train_run(env, overrides, frames)
+        phases.setdefault(name, []).append(seconds)
+        return rate
+
+    return {name: (lambda name=name, o=o: timed(name, o)) for name, o in runs.items()}
 
 
 def sb3_section(env: str, frames: int) -> dict[str, Callable[[], float]]:
@@ -242,8 +262,8 @@ def sb3_section(env: str, frames: int) -> dict[str, Callable[[], float]]:
 
 # -- sac -------------------------------------------------------------------------------
 SAC = ["algorithm=sac", "reward=empowerment_icm"]
-#: the phases of a SAC batch, in the order they run (perf/<phase>_s; ReplayLearner's Timer)
-SAC_PHASES = ("collect", "sample", "recompute", "reward_train", "policy_update")
+#: the phases that run on some batches only (evaluation, checkpoint): out of a batch's total
+SPORADIC = ("evaluation", "checkpoint")
 
 
 def sac_section(env: str, frames: int, ppo_frames: int, phases: dict[str, list[dict[str, float]]],
@@ -317,16 +337,20 @@ def sac_step_profile(env: str, updates: int) -> str:
 
 
 def phase_table(phases: dict[str, list[dict[str, float]]]) -> str:
-    """Seconds per collected batch of each phase (medians over the rounds) and their share."""
-    lines = ["| run | " + " | ".join(SAC_PHASES) + " | other | total s/batch |",
-             "|---|" + "---|" * (len(SAC_PHASES) + 2)]
+    """Seconds per collected batch of each phase that runs on every batch (empower_rl/timing.py;
+    medians over the rounds), their share of its total, then the sporadic phases' seconds each."""
+    columns = [p for p in PHASES if p not in SPORADIC and any(p in r for runs in phases.values() for r in runs)]
+    columns.append("other")
+    sporadic = [f"{p} (each)" for p in SPORADIC if any(f"{p} (each)" in r for runs in phases.values() for r in runs)]
+    header = ["run", *columns, "total s/batch", *(f"{p} s" for p in sporadic)]
+    rows = [header]
     for name, runs in phases.items():
-        med = {k: statistics.median(r.get(k, 0.0) for r in runs) for k in (*SAC_PHASES, "update")}
-        total = med["collect"] + med["update"]
-        other = med["update"] - sum(med[k] for k in SAC_PHASES[1:])
-        cells = [f"{med[k]:.2f} ({100 * med[k] / total:.0f} %)" for k in SAC_PHASES]
-        cells.append(f"{other:.2f} ({100 * other / total:.0f} %)")
-        lines.append(f"| {name} | " + " | ".join(cells) + f" | {total:.2f} |")
+        med = {k: statistics.median(r.get(k, 0.0) for r in runs) for k in (*columns, *sporadic)}
+        total = sum(med[k] for k in columns)
+        rows.append([name, *(f"{med[k]:.2f} ({100 * med[k] / total:.0f} %)" for k in columns), f"{total:.2f}",
+                     *(f"{med[k]:.2f}" for k in sporadic)])
+    lines = ["| " + " | ".join(row) + " |" for row in rows]
+    lines.insert(1, "|" + "---|" * len(header))
     return "\n".join(lines)
 
 
@@ -377,12 +401,13 @@ def main(argv: list[str] | None = None) -> None:
     builders = {
         "envs": lambda: envs_section(args.env, args.envs, args.steps, args.cores),
         "collect": lambda: collect_section(args.env, args.batches, args.cores),
-        "train": lambda: train_section(args.env, args.frames, args.cores),
+        "train": lambda: train_section(args.env, args.frames, args.cores, train_phases),
         "sb3": lambda: sb3_section(args.env, args.frames),
         "sac": lambda: sac_section(args.env, args.sac_frames, args.frames, phases, args.schedules,
                                    args.sac_overrides),
     }
-    phases: dict[str, list[dict[str, float]]] = {}
+    phases: dict[str, list[dict[str, float]]] = {}  # the sac section's runs
+    train_phases: dict[str, list[dict[str, float]]] = {}  # the train section's
     sections = {s: builders[s]() for s in args.sections}
     load = os.getloadavg()
     results = measure(sections, args.rounds)
@@ -392,13 +417,19 @@ def main(argv: list[str] | None = None) -> None:
     print(f"\n{args.env}, {args.rounds} rounds, load average at start {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, "
           f"at end {' '.join(f'{x:.2f}' for x in os.getloadavg())}, {os.cpu_count()} cores\n")
     print(table(results, references))
+    default = DEFAULT_JOB.format(cores=args.cores)
+    if default in train_phases:
+        print(f"\nWhere a batch of the default job goes ({default}; seconds per collected batch, medians "
+              "over the rounds; other: finiteness checks, weight sync, metrics, logging; the run's "
+              "final checkpoint in its own column, seconds each):\n")
+        print(phase_table({default: train_phases[default]}))
     if phases:
         ppo = next((statistics.median(v) for k, v in results["sac"].items() if k.startswith("PPO")), None)
         if ppo:
             print("\n" + ", ".join(f"{k}: {statistics.median(v) / ppo:.3f} of PPO's rate"
                                    for k, v in results["sac"].items() if k.startswith("SAC")))
         print("\nWhere a SAC batch's time goes (seconds per collected batch, medians over the rounds; "
-              "other: storing the batch, the policy's weight sync):\n")
+              "other: storing the batch, the policy's weight sync, checks, logging):\n")
         print(phase_table(phases))
     if "sac" in results and args.sac_profile:
         print(f"\nOne SAC update, reward_train=sample, {args.sac_profile} updates timed, one thread, "
@@ -407,7 +438,8 @@ def main(argv: list[str] | None = None) -> None:
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"env": args.env, "load_start": load, "load_end": os.getloadavg(), "rates": results,
-                       "references": references, "sac_phases": phases}, f, indent=1)
+                       "references": references, "sac_phases": phases,
+                   "train_phases": train_phases}, f, indent=1)
 
 
 if __name__ == "__main__":
