@@ -15,6 +15,9 @@ Seconds per collected batch, each phase logged on the batches where it ran (docs
     other           the rest: finiteness checks, the policy's weight sync to the workers, the
                     batch's metrics, logging, storing a batch in a replay buffer
 
+An algorithm reports its own phases in ``update``'s metrics (a Timer's ``metrics()``); one
+that reports none has its update counted in ``other``.
+
 ``perf/batch_s`` is the batch's wall time, from the previous batch's mark to this one's (the
 first: from the start of the loop), and the phases and ``other`` sum to it. ``perf_counter``
 only: no device syncs, so on a GPU the asynchronous work is counted where it is waited for.

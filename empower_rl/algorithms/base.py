@@ -11,7 +11,8 @@ and offering
 - ``policy``: the ``TensorDictModule`` that collector workers run (sampling) and that
   evaluation runs deterministically;
 - ``update(batch, *, frames) -> metrics``: one call per collected batch ``[num_envs, T]``,
-  which already carries the trainer's rewards (``reward.apply``: the DESIGN.md keys);
+  which already carries the trainer's rewards (``reward.apply``: the DESIGN.md keys); its
+  ``perf/<phase>_s`` metrics say where its time went (empower_rl/timing.py);
 - ``buffer``: the replay buffer that checkpoints keep beside the weights, or None.
 
 Who trains the intrinsic-reward networks, and on what, is the algorithm's one declared
