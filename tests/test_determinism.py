@@ -39,8 +39,8 @@ def first_batch(monkeypatch):
     seen = []
     update = train_module.update
 
-    def recording(batch, reward, algorithm, *, frames):
-        batch, metrics = update(batch, reward, algorithm, frames=frames)
+    def recording(batch, reward, algorithm, *, frames, **kwargs):
+        batch, metrics = update(batch, reward, algorithm, frames=frames, **kwargs)
         if frames == 0:
             seen.append(batch.clone())
         return batch, metrics
