@@ -313,17 +313,19 @@ def draw(curves: dict[tuple[str, str], Curve], labels: Sequence[str], metrics: S
     from matplotlib.ticker import EngFormatter
 
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.5 * len(metrics), 3.8), squeeze=False)
+    # one colour per method: tab10 (the C0-C9 cycle) up to ten, tab20 beyond (C10 would repeat C0)
+    palette = plt.get_cmap("tab10" if len(labels) <= 10 else "tab20").colors
     for ax, metric in zip(axes[0], metrics):
         for i, label in enumerate(labels):
             c = curves.get((label, metric))
             if c is None:
                 continue
-            ax.plot(c.frames, c.mean, color=f"C{i}", lw=1.5, label=f"{label} (n={len(c.seeds)})")
+            ax.plot(c.frames, c.mean, color=palette[i % len(palette)], lw=1.5, label=f"{label} (n={len(c.seeds)})")
             if len(c.seeds) > 1:
-                ax.fill_between(c.frames, c.lo, c.hi, color=f"C{i}", alpha=0.2, lw=0)
+                ax.fill_between(c.frames, c.lo, c.hi, color=palette[i % len(palette)], alpha=0.2, lw=0)
             if minmax:
-                ax.plot(c.frames, c.min, color=f"C{i}", lw=0.8, ls="--")
-                ax.plot(c.frames, c.max, color=f"C{i}", lw=0.8, ls="--")
+                ax.plot(c.frames, c.min, color=palette[i % len(palette)], lw=0.8, ls="--")
+                ax.plot(c.frames, c.max, color=palette[i % len(palette)], lw=0.8, ls="--")
         ax.set(xlabel="frames", ylabel=metric)
         ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # 500k, 1M: no overlapping six-digit ticks
         ax.grid(alpha=0.3)
