@@ -30,6 +30,7 @@ from torchrl.envs.gym_like import default_info_dict_reader
 
 from empower_rl.batched import info_spec
 from empower_rl.guards import FiniteSteps
+from empower_rl.spaces import action_bounds  # noqa: F401  (its old home: kept importable)
 
 
 def make_task(task: str, *, info_keys: Sequence[str] = (), kwargs: Mapping[str, Any] | None = None) -> GymEnv:
@@ -165,11 +166,3 @@ def make_collector(
 def probe_specs(env_cfg: Mapping[str, Any]) -> EnvBase:
     """A one-env copy whose specs are those of the batched env (less the batch dim)."""
     return make_env(env_cfg, num_envs=1)
-
-
-def action_bounds(action_spec) -> tuple[torch.Tensor, torch.Tensor]:
-    """The action box ``([A], [A])``: a batched env's spec repeats it per env (``[*E, A]``)."""
-    n_act = action_spec.shape[-1]
-    low = torch.as_tensor(action_spec.space.low).float().expand(action_spec.shape).reshape(-1, n_act)[0]
-    high = torch.as_tensor(action_spec.space.high).float().expand(action_spec.shape).reshape(-1, n_act)[0]
-    return low, high

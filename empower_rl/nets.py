@@ -37,6 +37,7 @@ from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
 
 from empower_rl.errors import ConfigError
 from empower_rl.moments import RunningMoments
+from empower_rl.spaces import action_bounds
 
 Activation = Literal["relu", "elu", "tanh", "silu"]
 
@@ -209,8 +210,6 @@ def tanh_normal_actor(
     PyTorch's default. ``first``: modules run before the MLP (an :class:`InputNorm`).
     The actor records ``action_log_prob``, ``loc`` and ``scale`` (the empowerment bounds read them).
     """
-    from empower_rl.envs import action_bounds  # envs imports the task suite: only when building
-
     if scale not in ("state", "param"):
         raise ValueError(f"algorithm.scale={scale!r}: choose one of state, param")
     n_act = action_spec.shape[-1]

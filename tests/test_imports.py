@@ -93,3 +93,22 @@ def test_config_and_checkpoint_share_their_error_type_through_errors():
     assert config.ConfigError is checkpoint.ConfigError is errors.ConfigError
     assert imports("empower_rl.errors") == set()
     assert "empower_rl.config" not in imports("empower_rl.checkpoint")
+
+
+def test_action_bounds_lives_in_a_leaf_that_its_users_import_without_envs():
+    """``spaces`` imports no empower_rl module, so the actor factory, the empowerment reward and
+    DDPG+HER read the action box without importing ``envs`` (and the task suite behind it), and
+    no cycle can close through it; ``from empower_rl.envs import action_bounds`` still works."""
+    from empower_rl import envs, spaces
+
+    assert imports("empower_rl.spaces") == set()
+    for user in ("empower_rl.nets", "empower_rl.rewards.empowerment", "empower_rl.algorithms.ddpg_her"):
+        assert "empower_rl.spaces" in imports(user) and "empower_rl.envs" not in imports(user), user
+    assert envs.action_bounds is spaces.action_bounds
+
+
+def test_the_library_never_imports_the_tools():
+    """``empower_rl.analysis`` (the command-line tools) imports the library, never the reverse."""
+    library = [name for name in MODULES if not name.startswith("empower_rl.analysis")]
+    reach = {name: sorted(m for m in imports(name) if m.startswith("empower_rl.analysis")) for name in library}
+    assert {name: tools for name, tools in reach.items() if tools} == {}

@@ -33,8 +33,8 @@ from torchrl.objectives.value import TD0Estimator
 
 from empower_rl.algorithms.replay import FilledRows, ReplayLearner, RewardTrain, check_whole_episodes, storable
 from empower_rl.errors import ConfigError
-from empower_rl.envs import action_bounds
 from empower_rl.nets import ActionBox, InputNorm, in_features
+from empower_rl.spaces import action_bounds
 
 GOAL, ACHIEVED = "desired_goal", "achieved_goal"
 

@@ -27,9 +27,9 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Composite, TensorSpec
 from torchrl.modules import TanhNormal
 
-from empower_rl.envs import action_bounds
 from empower_rl.rewards.base import IntrinsicReward, require_key
 from empower_rl.rewards.icm import OBJECT_STATE
+from empower_rl.spaces import action_bounds
 
 
 class EmpowermentReward(IntrinsicReward):
