@@ -25,6 +25,9 @@ answer, :attr:`Algorithm.reward_data`:
 
 The trainer never trains the reward itself. An algorithm that does not meet the contract
 fails at construction, naming what is missing.
+
+Every optimizer loop (PPO's epochs, a replay learner's steps, a reward's ``update``) reports
+its metrics as means over its steps through :class:`StepMeans` and :func:`loss_metrics`.
 """
 
 from __future__ import annotations
@@ -39,6 +42,29 @@ from tensordict.nn import TensorDictModuleBase
 from torch import nn
 
 REWARD_DATA = ("batch", "replay")
+
+
+class StepMeans:
+    """Running means of named float metrics over the optimizer steps of one update: ``add``
+    each step's metrics; ``means()`` gives each name's mean over the steps that reported it."""
+
+    def __init__(self) -> None:
+        self.sums: dict[str, float] = {}
+        self.counts: dict[str, int] = {}
+
+    def add(self, metrics: Mapping[str, float]) -> None:
+        for key, value in metrics.items():
+            self.sums[key] = self.sums.get(key, 0.0) + value
+            self.counts[key] = self.counts.get(key, 0) + 1
+
+    def means(self) -> dict[str, float]:
+        return {key: value / self.counts[key] for key, value in self.sums.items()}
+
+
+def loss_metrics(losses: TensorDictBase, names: Mapping[str, str]) -> dict[str, float]:
+    """One step's metrics from a TorchRL loss's output: ``names`` maps a metric name to an
+    output key (``{"loss/actor": "loss_actor"}``); each present entry as a float (its mean)."""
+    return {name: float(losses[key].detach().mean()) for name, key in names.items() if key in losses.keys()}
 
 
 def _check(algorithm: "Algorithm") -> None:

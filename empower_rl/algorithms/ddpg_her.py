@@ -31,6 +31,7 @@ from torchrl.modules import MLP
 from torchrl.objectives import DDPGLoss, SoftUpdate
 from torchrl.objectives.value import TD0Estimator
 
+from empower_rl.algorithms.base import loss_metrics
 from empower_rl.algorithms.replay import FilledRows, ReplayLearner, RewardTrain, check_whole_episodes, storable
 from empower_rl.errors import ConfigError
 from empower_rl.nets import ActionBox, InputNorm, in_features
@@ -288,7 +289,7 @@ class DDPGHER(ReplayLearner):
         self.steps += 1
         if self.steps % self.target_update_every == 0:
             self.target_updater.step()
-        out = {name: float(losses[key].detach().mean()) for name, key in _LOGGED.items() if key in losses.keys()}
+        out = loss_metrics(losses, _LOGGED)
         out["loss/action_l2"] = float(l2.detach())
         return out
 

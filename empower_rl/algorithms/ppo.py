@@ -20,7 +20,7 @@ from torchrl.modules import MLP, ValueOperator
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-from empower_rl.algorithms.base import Algorithm
+from empower_rl.algorithms.base import Algorithm, StepMeans, loss_metrics
 from empower_rl.nets import InputNorm, in_features, tanh_normal_actor
 from empower_rl.timing import Timer
 
@@ -137,21 +137,19 @@ class PPO(Algorithm):
         with timer("reward_train"):
             out = self.update_reward(batch, frames=frames)
         with timer("policy_update"):
-            sums, steps = self._epochs(batch)
-        out.update({name: value / steps for name, value in sums.items()})
+            out.update(self._epochs(batch).means())
         out["train/action_scale"] = float(batch.get("scale").mean()) if "scale" in batch.keys() else float("nan")
         # actions pinned at the bounds: a TanhNormal entropy estimate far below zero means this
         out["train/action_saturated"] = float((batch.get("action").abs() > 0.99).float().mean())
         return {**out, **timer.metrics()}
 
-    def _epochs(self, batch: TensorDictBase) -> tuple[dict[str, float], int]:
+    def _epochs(self, batch: TensorDictBase) -> StepMeans:
         """GAE on ``batch`` ``[num_envs, T]``, then the epochs of clipped-PPO minibatch steps;
-        the summed metrics and the number of steps."""
+        their metrics."""
         with torch.no_grad():
             self.advantage(batch)
         flat = batch.reshape(-1)
-        sums: dict[str, float] = {}
-        steps = 0
+        steps = StepMeans()
         for _ in range(self.epochs):
             for idx in torch.randperm(flat.numel()).split(self.minibatch_size):
                 losses = self.loss(flat[idx])
@@ -160,11 +158,7 @@ class PPO(Algorithm):
                 total.backward()
                 grad_norm = nn.utils.clip_grad_norm_(self.loss.parameters(), self.max_grad_norm)
                 self.optimizer.step()
-                for name, key in _LOGGED.items():
-                    if key in losses.keys():
-                        sums[name] = sums.get(name, 0.0) + float(losses[key].detach())
-                sums["train/grad_norm"] = sums.get("train/grad_norm", 0.0) + float(grad_norm)
-                steps += 1
+                steps.add({**loss_metrics(losses, _LOGGED), "train/grad_norm": float(grad_norm)})
         if self.input_norm is not None:
             self.input_norm.update(flat)  # for the next batch's collection and update
-        return sums, steps
+        return steps

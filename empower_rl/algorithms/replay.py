@@ -54,7 +54,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import ReplayBuffer
 from torchrl.data.replay_buffers.checkpointers import StorageCheckpointerBase
 
-from empower_rl.algorithms.base import Algorithm
+from empower_rl.algorithms.base import Algorithm, StepMeans
 from empower_rl.errors import ConfigError
 from empower_rl.timing import Timer
 
@@ -103,22 +103,6 @@ class FilledRows(StorageCheckpointerBase):
         n = json.loads((path / "rows.json").read_text())["len"]
         if n:
             storage.set(torch.arange(n), TensorDict.load_memmap(path / "rows").clone())
-
-
-class Mean:
-    """Running means of named metrics over the optimizer steps of one ``update``."""
-
-    def __init__(self) -> None:
-        self.sums: dict[str, float] = {}
-        self.counts: dict[str, int] = {}
-
-    def add(self, metrics: dict[str, float]) -> None:
-        for key, value in metrics.items():
-            self.sums[key] = self.sums.get(key, 0.0) + value
-            self.counts[key] = self.counts.get(key, 0) + 1
-
-    def means(self) -> dict[str, float]:
-        return {key: value / self.counts[key] for key, value in self.sums.items()}
 
 
 class ReplayLearner(Algorithm):
@@ -189,7 +173,7 @@ class ReplayLearner(Algorithm):
         each on a fresh sample whose rewards the current networks recompute. The reward
         networks train on every ``reward_update_every``-th sample (``reward_train="sample"``)
         or once on ``batch`` before it is stored (``"batch"``)."""
-        rewards, timer = Mean(), Timer()
+        rewards, timer = StepMeans(), Timer()
         self._timer = timer
         if self.reward_train == "batch":
             with timer("reward_train"):
@@ -200,7 +184,7 @@ class ReplayLearner(Algorithm):
         self._credit += self.updates_per_frame * batch.numel()
         n_updates, self._credit = int(self._credit), self._credit - int(self._credit)
         on_samples = self.reward_train == "sample"
-        algo = Mean()
+        algo = StepMeans()
         for i in range(n_updates):
             sample = self.sample()
             if on_samples and i % self.reward_update_every == 0:

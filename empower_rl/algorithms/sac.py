@@ -19,6 +19,7 @@ from torchrl.data import Composite, LazyTensorStorage, TensorDictReplayBuffer, T
 from torchrl.modules import MLP, ValueOperator
 from torchrl.objectives import SACLoss, SoftUpdate
 
+from empower_rl.algorithms.base import loss_metrics
 from empower_rl.algorithms.replay import FilledRows, ReplayLearner, RewardTrain
 from empower_rl.nets import in_features, tanh_normal_actor
 
@@ -116,4 +117,4 @@ class SAC(ReplayLearner):
         self.optimizer.step()
         self.target_updater.step()
         self.steps += 1
-        return {name: float(losses[key].detach().mean()) for name, key in _LOGGED.items() if key in losses.keys()}
+        return loss_metrics(losses, _LOGGED)

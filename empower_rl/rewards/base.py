@@ -25,6 +25,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Composite, Unbounded
 from torchrl.envs import Transform
 
+from empower_rl.algorithms.base import StepMeans
 from empower_rl.guards import NonFiniteError
 
 
@@ -145,8 +146,7 @@ class IntrinsicReward(Transform, abc.ABC):
         """
         flat = td.reshape(-1)
         size = self.minibatch_size or flat.numel()
-        sums: dict[str, float] = {}
-        steps = 0
+        steps = StepMeans()
         for minibatch in self._minibatches(flat, size):
             losses = self.loss(minibatch)
             total = sum(losses.values())
@@ -156,10 +156,8 @@ class IntrinsicReward(Transform, abc.ABC):
             opt.zero_grad()
             total.backward()
             opt.step()
-            for key, value in losses.items():
-                sums[key] = sums.get(key, 0.0) + float(value.detach())
-            steps += 1
-        return {key: value / steps for key, value in sums.items()}
+            steps.add({key: float(value.detach()) for key, value in losses.items()})
+        return steps.means()
 
     def get_extra_state(self) -> dict:
         return {"optimizer": None if self._optimizer is None else self._optimizer.state_dict()}
