@@ -130,30 +130,25 @@ def skill_metrics(rollout: TensorDictBase, skills: int) -> tuple[dict[str, float
 def render_episode(env_cfg: Mapping[str, Any], policy, *, seed: int, size: int, skill: tuple[int, int] | None = None
             ) -> tuple[list[np.ndarray], list[dict], float]:
     """Frames, per-step info and the extrinsic return of one deterministic episode, rendered
-    offscreen (``MUJOCO_GL=egl``) from the task's gymnasium class; ``skill`` ``(k, K)``: the
-    policy reads skill k of K (one-hot) at every step."""
+    offscreen (``MUJOCO_GL=egl``) from the task's gymnasium class by the suite's renderer
+    (:func:`envs.render.play`); ``skill`` ``(k, K)``: the policy reads skill k of K (one-hot)
+    at every step."""
     import gymnasium as gym
 
-    import envs  # noqa: F401  (registers the suite)
+    from envs.render import play  # registers the suite
 
     env = gym.make(env_cfg["task"], render_mode="rgb_array", width=size, height=size,
                    max_episode_steps=env_cfg.get("max_episode_steps"), **dict(env_cfg.get("kwargs") or {}))
     keys = [k for k in env_cfg["policy_keys"] if skill is None or k != SKILL]
     fixed = {} if skill is None else {SKILL: torch.nn.functional.one_hot(torch.tensor([skill[0]]), skill[1]).bool()}
+
+    def act(obs) -> np.ndarray:
+        td = TensorDict({k: torch.as_tensor(np.asarray(obs[k]), dtype=torch.float32)[None] for k in keys} | fixed, [1])
+        with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+            return policy(td)["action"][0].cpu().numpy()
+
     try:
-        obs, info = env.reset(seed=seed)
-        frames, infos, total, done = [env.render()], [info], 0.0, False
-        while not done:
-            td = TensorDict({k: torch.as_tensor(np.asarray(obs[k]), dtype=torch.float32)[None] for k in keys}
-                            | fixed, [1])
-            with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-                action = policy(td)["action"][0].cpu().numpy()
-            obs, reward, terminated, truncated, info = env.step(action)
-            total += float(reward)
-            done = terminated or truncated
-            frames.append(env.render())
-            infos.append(info)
-        return frames, infos, total
+        return play(env, act, seed=seed)
     finally:
         env.close()
 
@@ -194,7 +189,7 @@ class Evaluator:
         ``<out_dir>/eval_<frames>[_skill<k>].gif``: ``{metric name: path}``; rendered by the
         task's gymnasium class from the last call's seed: an episode like the scored ones (the
         same start distribution), not one of them (TorchRL resets once more after seeding)."""
-        import imageio.v3 as iio
+        from envs.render import write_gif
 
         out_dir.mkdir(parents=True, exist_ok=True)
         played = [None] if self.skills is None else list(range(self.skills))
@@ -203,7 +198,7 @@ class Evaluator:
             shots, _, _ = render_episode(self.env_cfg, policy, seed=self.seed + 10_000 * (self.calls - 1), size=size,
                                          skill=None if k is None else (k, self.skills))
             path = out_dir / (f"eval_{frames}" + ("" if k is None else f"_skill{k}") + ".gif")
-            iio.imwrite(path, np.stack(shots), duration=40, loop=0)
+            write_gif(path, shots)
             files["eval/video" + ("" if k is None else f"/skill{k}")] = path
         return files
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import imageio.v3 as iio
 import pytest
 
-from empower_rl.analysis import video
+from empower_rl.analysis import runs, video
 
 from .conftest import copy_run, refused
 
@@ -44,6 +44,6 @@ def test_a_checkpoint_of_an_older_module_layout_is_one_line(tiny_run, tmp_path):
     key = next(k for k in state["algorithm"] if k.endswith(".weight"))
     state["algorithm"][key + "_old"] = state["algorithm"].pop(key)
     torch.save(state, last)
-    with pytest.raises(video.VideoError, match=r"the checkpoint's algorithm state does not fit this code's algorithm: keys 1 missing .*"
+    with pytest.raises(runs.RunError, match=r"the checkpoint's algorithm state does not fit this code's algorithm: keys 1 missing .*"
                        r"analyse it with the code it was trained with"):
-        video.load_policy(run_dir)
+        runs.load_run(run_dir)

@@ -304,13 +304,30 @@ def per_run(methods: dict[str, list[Run]], metrics: Sequence[str], max_frames: f
     return "\n".join(lines)
 
 
-def draw(curves: dict[tuple[str, str], Curve], labels: Sequence[str], metrics: Sequence[str], out: Path, *,
-         minmax: bool, title: str) -> None:
+def pyplot():
+    """matplotlib's ``pyplot`` on the Agg backend (files, no display): every tool's figures."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, out: Path, *, title: str | None = None, fontsize: float | None = None, dpi: int = 110) -> None:
+    """``fig`` laid out (under ``title``, if any) and written to ``out``, then closed."""
+    if title is not None:
+        fig.suptitle(title, **({} if fontsize is None else {"fontsize": fontsize}))
+    fig.tight_layout()
+    fig.savefig(out, dpi=dpi)
+    pyplot().close(fig)
+
+
+def draw(curves: dict[tuple[str, str], Curve], labels: Sequence[str], metrics: Sequence[str], out: Path, *,
+         minmax: bool, title: str) -> None:
     from matplotlib.ticker import EngFormatter
+
+    plt = pyplot()
 
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.5 * len(metrics), 3.8), squeeze=False)
     # one colour per method: tab10 (the C0-C9 cycle) up to ten, tab20 beyond (C10 would repeat C0)
@@ -330,10 +347,7 @@ def draw(curves: dict[tuple[str, str], Curve], labels: Sequence[str], metrics: S
         ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # 500k, 1M: no overlapping six-digit ticks
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
+    save_figure(fig, out, title=title, dpi=120)
 
 
 def default_out(paths: Sequence[Path], metrics: Sequence[str]) -> Path:

@@ -3,6 +3,8 @@
 A run directory holds ``csv/scalars/<metric>.csv`` (one ``step,value`` row per log, written
 by :class:`empower_rl.logging.RunLogger`) and, when Hydra made it, ``.hydra/config.yaml``
 (the composed config) and ``.hydra/hydra.yaml`` (Hydra's runtime choices and overrides).
+:func:`load_run` is the tools' one loader of a trained run: its pieces rebuilt from the config
+in its checkpoint, with the checkpoint's weights.
 """
 
 from __future__ import annotations
@@ -108,3 +110,53 @@ class Run:
     def figure(self) -> str | None:
         """The figure a run belongs to: its W&B group (``logger.group``), else its experiment."""
         return self.select("logger.group") or self.choices.get("experiment")
+
+
+class RunError(Exception):
+    """Bad input to a tool: no such run, no checkpoint, one this code cannot load, or
+    arguments the run does not take. One line, nothing written."""
+
+
+@dataclass
+class TrainedRun:
+    """A run as its last checkpoint left it: its config, the env config, reward pipeline and
+    algorithm that config builds (``train.build_pieces``) with the saved weights, and the
+    frames they trained on."""
+
+    path: Path
+    config: DictConfig
+    env: dict[str, Any]
+    reward: Any  # empower_rl.rewards.RewardModule
+    algorithm: Any  # empower_rl.algorithms.base.Algorithm
+    frames: int
+
+    @property
+    def policy(self):
+        """What the collectors ran and evaluation runs (``algorithm.policy``)."""
+        return self.algorithm.policy
+
+
+def load_run(run_dir: Path, *, reward: bool = True) -> TrainedRun:
+    """The run in ``run_dir`` at its newest intact checkpoint, the algorithm in eval mode;
+    ``reward=False`` leaves the reward pipeline's weights fresh (a tool that only plays the
+    policy). No such directory, no checkpoint, or one saved by code whose networks differ:
+    :class:`RunError`, in one line."""
+    from empower_rl import checkpoint
+    from empower_rl.errors import ConfigError
+    from empower_rl.train import build_pieces
+
+    if not Path(run_dir).is_dir():
+        raise RunError(f"{run_dir}: no such run directory")
+    if checkpoint.existing(run_dir) is None:
+        raise RunError(f"{run_dir}: no checkpoint (checkpoints/last.pt); train first, or name a run directory")
+    state = checkpoint.load(run_dir)
+    cfg = OmegaConf.create(state["config"])
+    try:  # a checkpoint of an older empower-rl: one line, not torch's key listing
+        env_cfg, rewards, algorithm = build_pieces(cfg)
+        checkpoint.restore(algorithm, state["algorithm"], part="algorithm", source=str(run_dir))
+        if reward:
+            checkpoint.restore(rewards, state["reward"], part="reward", source=str(run_dir))
+    except ConfigError as err:
+        raise RunError(f"{err}; analyse it with the code it was trained with (a worktree of that commit)") from None
+    algorithm.eval()
+    return TrainedRun(Path(run_dir), cfg, env_cfg, rewards, algorithm, int(state["frames"]))

@@ -24,24 +24,10 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from omegaconf import OmegaConf
 from tensordict import TensorDict
 
-from empower_rl import checkpoint
+from empower_rl.analysis.runs import RunError, load_run
 from empower_rl.diagnostics import MOVED, auc
-from empower_rl.errors import ConfigError
-
-
-def load_run(run_dir: Path):
-    """The run's config, reward pipeline and algorithm, with the checkpoint's weights."""
-    from empower_rl.train import build_pieces
-
-    state = checkpoint.load(run_dir)
-    cfg = OmegaConf.create(state["config"])
-    env_cfg, reward, algorithm = build_pieces(cfg)
-    checkpoint.restore(algorithm, state["algorithm"], part="algorithm", source=str(run_dir))
-    checkpoint.restore(reward, state["reward"], part="reward", source=str(run_dir))
-    return cfg, env_cfg, reward, algorithm, int(state["frames"])
 
 
 def policy_rollout(env_cfg, policy, *, episodes: int, seed: int) -> TensorDict:
@@ -166,16 +152,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=12345)
     parser.add_argument("--per-step", action="store_true", help="also the adaptive weight by time step")
     args = parser.parse_args(argv)
-    if checkpoint.existing(args.run_dir) is None:
-        print(f"error: {args.run_dir}: no checkpoint (checkpoints/last.pt) to load", file=sys.stderr)
-        return 2
     torch.manual_seed(args.seed)
     try:
-        cfg, env_cfg, reward, algorithm, frames = load_run(args.run_dir)
-    except ConfigError as err:  # a checkpoint of an older empower-rl (checkpoint.check_fits)
+        run = load_run(args.run_dir)
+    except RunError as err:  # no checkpoint, or one of an older empower-rl (checkpoint.check_fits)
         print(f"error: {err}", file=sys.stderr)
         return 2
-    policy_batch = policy_rollout(env_cfg, algorithm.policy, episodes=args.episodes, seed=args.seed)
+    env_cfg, reward, frames = run.env, run.reward, run.frames
+    policy_batch = policy_rollout(env_cfg, run.policy, episodes=args.episodes, seed=args.seed)
     scripted_batch = scripted_rollout(env_cfg, episodes=args.scripted, seed=args.seed) if args.scripted else None
     print(f"{args.run_dir} at {frames} frames ({env_cfg['name']}): "
           f"{args.episodes} policy episodes, {args.scripted if scripted_batch is not None else 0} scripted")

@@ -27,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from empower_rl.analysis.video import VideoError, load_policy
+from empower_rl.analysis.plot import pyplot, save_figure
+from empower_rl.analysis.runs import RunError, load_run
 from empower_rl.evaluate import Evaluator, first_episode, skill_count, skill_metrics
 from empower_rl.rewards.diayn import SKILL
 
@@ -56,11 +57,7 @@ def markdown(table: list[dict], metrics: dict[str, float], *, title: str) -> str
 
 def picture(rollout, skills: int, out: Path, *, title: str) -> None:
     """Effector paths (top and side views) and object displacement arrows, coloured by skill."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     skill = rollout.get(SKILL)[:, 0].float().argmax(-1).numpy()
     _, last = first_episode(rollout)  # each env's first episode only, as the table
     grip = np.concatenate([rollout.get("grip_pos")[:, :1].numpy(), rollout.get(("next", "grip_pos")).numpy()], 1)
@@ -86,10 +83,7 @@ def picture(rollout, skills: int, out: Path, *, title: str) -> None:
         ax.set_title(f"end effector paths {name}; arrows: the object's moves", fontsize=9)
         ax.set_aspect("equal", adjustable="datalim")
     axes[0].legend(fontsize=7, loc="best")
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    save_figure(fig, out, title=title, fontsize=9)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -101,14 +95,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parser.parse_args(argv)
     try:
         if args.episodes < 1:
-            raise VideoError(f"--episodes={args.episodes}: must be >= 1")
-        if not args.run.is_dir():
-            raise VideoError(f"{args.run}: no such run directory")
-        env_cfg, policy, frames = load_policy(args.run)
+            raise RunError(f"--episodes={args.episodes}: must be >= 1")
+        run = load_run(args.run, reward=False)
+        env_cfg, policy, frames = run.env, run.policy, run.frames
         skills = skill_count(env_cfg)
         if skills is None:
-            raise VideoError(f"{args.run}: its reward reads no skill; skills are for reward=diayn or reward=empowerment_diayn runs")
-    except VideoError as err:
+            raise RunError(f"{args.run}: its reward reads no skill; skills are for reward=diayn or reward=empowerment_diayn runs")
+    except RunError as err:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
     evaluator = Evaluator(env_cfg, episodes=args.episodes, seed=args.seed)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from empower_rl.analysis.plot import pyplot, save_figure
 from empower_rl.analysis.runs import scalars
 
 
@@ -34,12 +35,7 @@ def table(run_dir: Path, every: int = 1) -> str:
 
 
 def plot(run_dir: Path, png: Path, title: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
+    fig, ax = pyplot().subplots(figsize=(6, 3.5))
     for name, label, style in (("train/success_rate", "train (exploring)", {"lw": 0.6, "alpha": 0.6}),
                                ("eval/success_rate", "eval (deterministic)", {"lw": 1.4, "marker": "o", "ms": 3})):
         rows = scalars(run_dir, name)
@@ -48,8 +44,7 @@ def plot(run_dir: Path, png: Path, title: str) -> None:
     ax.set(xlabel="frames", ylabel="success rate", ylim=(-0.02, 1.02), title=title)
     ax.grid(alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
+    save_figure(fig, png)
 
 
 def main(argv: list[str] | None = None) -> None:

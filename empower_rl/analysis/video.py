@@ -28,43 +28,16 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from omegaconf import OmegaConf
 
-from empower_rl.errors import ConfigError
+from empower_rl.analysis.plot import pyplot, save_figure
+from empower_rl.analysis.runs import RunError, load_run
 from empower_rl.evaluate import render_episode, skill_count
-
-
-class VideoError(Exception):
-    """Bad input: one line, nothing written."""
-
-
-def load_policy(run_dir: Path):
-    """``(env config, policy, frames trained)`` from ``run_dir``'s last checkpoint."""
-    from empower_rl import checkpoint
-    from empower_rl.train import build_pieces
-
-    if checkpoint.existing(run_dir) is None:
-        raise VideoError(f"{run_dir}: no checkpoint (checkpoints/last.pt); train first, or name a run directory")
-    state = checkpoint.load(run_dir)
-    cfg = OmegaConf.create(state["config"])
-    env_cfg, _, algorithm = build_pieces(cfg)
-    try:  # a checkpoint of an older empower-rl: one line, not torch's key listing
-        checkpoint.restore(algorithm, state["algorithm"], part="algorithm", source=str(run_dir))
-    except ConfigError as err:
-        raise VideoError(f"{err}; analyse it with the code it was trained with (a worktree of that commit)") from None
-    algorithm.eval()
-    return env_cfg, algorithm.policy, int(state["frames"])
 
 
 def contact_sheet(rows: Sequence[tuple[list[np.ndarray], list[dict], float]], out: Path, *, columns: int,
                   title: str, labels: Sequence[str] | None = None) -> None:
     """A grid: one row per episode (``labels``: what each row is), ``columns`` frames evenly spaced over it."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(len(rows), columns, figsize=(1.9 * columns, 2.1 * len(rows)), squeeze=False)
+    fig, axes = pyplot().subplots(len(rows), columns, figsize=(1.9 * columns, 2.1 * len(rows)), squeeze=False)
     for r, (frames, infos, total) in enumerate(rows):
         picks = np.linspace(0, len(frames) - 1, columns).round().astype(int)
         for c, t in enumerate(picks):
@@ -76,10 +49,7 @@ def contact_sheet(rows: Sequence[tuple[list[np.ndarray], list[dict], float]], ou
             grasp = " grasp" if bool(infos[t].get("grasp", False)) else ""
             ax.set_title(f"t={t}  h={100 * h:.1f} cm{grasp}", fontsize=7)
         axes[r, 0].set_ylabel(f"{labels[r] if labels else f'episode {r}'}\nreturn {total:.1f}", fontsize=8)
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    save_figure(fig, out, title=title, fontsize=9)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -98,19 +68,18 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parser.parse_args(argv)
     try:
         if args.episodes < 1 or args.columns < 1:
-            raise VideoError(f"--episodes={args.episodes} --columns={args.columns}: both must be >= 1")
-        if not args.run.is_dir():
-            raise VideoError(f"{args.run}: no such run directory")
-        env_cfg, policy, frames_trained = load_policy(args.run)
+            raise RunError(f"--episodes={args.episodes} --columns={args.columns}: both must be >= 1")
+        run = load_run(args.run, reward=False)
+        env_cfg, policy, frames_trained = run.env, run.policy, run.frames
         skills = skill_count(env_cfg)
         if skills is None and (args.skill is not None or args.all_skills):
-            raise VideoError(f"{args.run}: its reward reads no skill, so --skill/--all-skills do not apply")
+            raise RunError(f"{args.run}: its reward reads no skill, so --skill/--all-skills do not apply")
         if skills is not None and args.skill is not None and not 0 <= args.skill < skills:
-            raise VideoError(f"--skill={args.skill}: {args.run} has {skills} skills, 0-{skills - 1}")
-    except VideoError as err:
+            raise RunError(f"--skill={args.skill}: {args.run} has {skills} skills, 0-{skills - 1}")
+    except RunError as err:
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
-    import imageio.v3 as iio
+    from envs.render import write_gif
 
     if args.out is None:  # next to the run: its evaluation GIFs are in <run>/videos too
         args.out = args.run / "videos" / f"policy_{frames_trained}"
@@ -124,7 +93,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     if not args.no_gif:
         for name, (frames, _, _) in zip(names, rows, strict=True):
             path = args.out.parent / f"{args.out.name}_{name}.gif"
-            iio.imwrite(path, np.stack(frames), duration=40, loop=0)
+            write_gif(path, frames)
             written.append(str(path))
     sheet = args.out.parent / f"{args.out.name}_sheet.png"
     title = f"{args.run.name}: {env_cfg['task']}, {frames_trained:,} frames, deterministic policy, reset seeds {args.seed}-{args.seed + args.episodes - 1}"
