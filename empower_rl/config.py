@@ -216,12 +216,12 @@ RULES: tuple[tuple[str, Rule], ...] = (
 #: every setting of a conf/env file, and the code that reads it (validate refuses any other
 #: ``env.`` key; tests/test_contracts.py holds every file to this list)
 ENV_SETTINGS = {
-    "name": "run names, W&B groups and errors (train.run_identity)",
+    "name": "run names, W&B groups and errors (build.run_identity)",
     "task": "the registered gymnasium id that envs.make_env builds",
     "num_envs": "collector.num_envs (conf/collector/default.yaml)",
     "max_episode_steps": "gymnasium's TimeLimit in envs.make_env, and the evaluator's episode length",
     "kwargs": "the task's constructor keywords (envs.make_env)",
-    "policy_keys": "what the algorithm's actor and critic read (train.build_pieces)",
+    "policy_keys": "what the algorithm's actor and critic read (build.build_pieces)",
     "info_keys": "the task's info entries read into each step's TensorDict (envs.make_env)",
     "success_key": "the info entry behind train/ and eval/success_rate",
     "transforms": "TorchRL transforms appended after the standard chain in every env (envs.make_env)",

@@ -15,40 +15,25 @@ from __future__ import annotations
 
 import contextlib
 import os
-import random
 import signal
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
-import torch
-from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 
 from empower_rl import checkpoint
 from empower_rl.algorithms.base import Algorithm
-from empower_rl.config import ConfigError, _choice, check_run_dir, validate
+from empower_rl.build import bound_used, build_pieces, env_config, keeps_replay, run_identity, seed_everything
+from empower_rl.config import check_run_dir, validate
 from empower_rl.diagnostics import manipulation_metrics
-from empower_rl.envs import make_collector, probe_specs
+from empower_rl.envs import make_collector
 from empower_rl.evaluate import Evaluator
 from empower_rl.guards import check_finite
 from empower_rl.logging import RunLogger
-from empower_rl.rewards import MissingKeyError
 from empower_rl.stopping import StopSignals
 from empower_rl.timing import Timer, breakdown, pop_phases
-
-
-def build(node: DictConfig, **kwargs):
-    """``instantiate`` with call-site objects (specs) that OmegaConf cannot hold."""
-    return instantiate(node, _partial_=True)(**kwargs)
-
-
-def seed_everything(seed: int) -> None:
-    random.seed(seed)
-    np.random.seed(seed)
-    torch.manual_seed(seed)
 
 
 def episode_metrics(batch: TensorDictBase, success_key: str | None) -> dict[str, float]:
@@ -68,64 +53,6 @@ def episode_metrics(batch: TensorDictBase, success_key: str | None) -> dict[str,
         if success_key:
             metrics["train/success_rate"] = float(nxt.get(success_key)[done].float().mean())
     return metrics
-
-
-def bound_used(cfg: DictConfig) -> bool:
-    """Whether a component of the reward reads ``bound`` (its class declares
-    :attr:`~empower_rl.rewards.IntrinsicReward.reads_bound`)."""
-    return any(get_class(c._target_).reads_bound for c in (cfg.reward.get("components") or {}).values())
-
-
-def run_identity(cfg: DictConfig) -> tuple[str, str, list[str]]:
-    """The run's name, W&B group and tags, from Hydra's runtime choices.
-
-    A W&B group is one curve of a figure: the figure (``logger.group``, else the experiment,
-    else the env) with the algorithm, the reward and, when the reward reads it, the bound, so
-    ``algorithm=ppo,sac`` or a bound sweep never average into one group. The name adds the
-    env and the seed."""
-    choices = {g: c for g in ("algorithm", "reward", "env", "bound", "experiment") if (c := _choice(cfg, g))}
-    algo, reward = choices.get("algorithm", "ppo"), choices.get("reward", "none")
-    bound = [choices["bound"]] if bound_used(cfg) and "bound" in choices else []
-    figure = cfg.logger.group or choices.get("experiment") or cfg.env.name
-    group = "-".join([figure, algo, reward, *bound])
-    tags = [f"{g}:{choices[g]}" for g in ("algorithm", "reward", "env", "bound", "experiment") if g in choices]
-    if not bound_used(cfg):  # sweeps cross bound with every reward; say which runs ignore it
-        tags = [t if not t.startswith("bound:") else f"{t}(unused)" for t in tags]
-    return "-".join([algo, reward, *bound, cfg.env.name, f"s{cfg.seed}"]), group, tags + [f"figure:{figure}"] + list(cfg.logger.tags)
-
-
-def env_config(cfg: DictConfig, *, note: bool = False):
-    """``cfg.env`` as the run's envs are built from it: with the skill primer and ``skill`` in
-    ``policy_keys`` when the reward reads the skill (:func:`empower_rl.rewards.diayn.with_skills`);
-    with ``note``, also the line saying what was added (None when nothing was)."""
-    from empower_rl.rewards.diayn import with_skills
-
-    env_cfg, added = with_skills(OmegaConf.to_container(cfg.env, resolve=True),
-                                 OmegaConf.to_container(cfg.reward, resolve=False) if "reward" in cfg else None)
-    return (env_cfg, added) if note else env_cfg
-
-
-def build_pieces(cfg: DictConfig):
-    """The env config, reward pipeline and algorithm of ``cfg``, shapes read from the specs."""
-    env_cfg = env_config(cfg)
-    specs = probe_specs(env_cfg)
-    try:
-        reward = build(cfg.reward, observation_spec=specs.observation_spec, action_spec=specs.action_spec)
-    except MissingKeyError as err:
-        raise ConfigError(f"env={cfg.env.name} (task {cfg.env.task}): {err}") from err
-    finally:
-        specs.close(raise_if_closed=False)
-    algorithm = build(cfg.algorithm, observation_spec=specs.observation_spec, action_spec=specs.action_spec,
-                      policy_keys=env_cfg["policy_keys"], reward=reward, env=env_cfg, device=cfg.device)
-    if not isinstance(algorithm, Algorithm):
-        raise ConfigError(f"algorithm._target_={cfg.algorithm._target_}: not an empower_rl.algorithms.base.Algorithm "
-                          "(the contract train.py calls: policy, update(batch, *, frames), reward_data)")
-    return env_cfg, reward, algorithm
-
-
-def keeps_replay(cfg: DictConfig, algorithm: Algorithm) -> bool:
-    """Whether checkpoints carry the algorithm's replay buffer (``checkpoint_replay``)."""
-    return bool(cfg.get("checkpoint_replay", True)) and algorithm.buffer is not None
 
 
 def update(batch: TensorDictBase, reward, algorithm: Algorithm, *, frames: int,

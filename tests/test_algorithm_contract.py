@@ -13,9 +13,9 @@ from omegaconf import OmegaConf
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from empower_rl.algorithms.base import REWARD_DATA, Algorithm
+from empower_rl.build import build, build_pieces
 from empower_rl.config import ConfigError
 from empower_rl.envs import make_env
-from empower_rl.train import build, build_pieces
 
 from .conftest import CONF
 

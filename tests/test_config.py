@@ -6,9 +6,9 @@ import pytest
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
+from empower_rl.build import build
 from empower_rl.config import ConfigError, check_group_choices, group_options
 from empower_rl.envs import make_env
-from empower_rl.train import build
 
 from .conftest import CONF
 
@@ -48,8 +48,8 @@ def test_algorithms_instantiate(make_cfg, specs, option):
 
 @pytest.mark.parametrize("option", group_options("reward"))
 def test_rewards_instantiate(make_cfg, option):
+    from empower_rl.build import env_config
     from empower_rl.envs import probe_specs
-    from empower_rl.train import env_config
 
     cfg = make_cfg(f"reward={option}")
     specs = probe_specs(env_config(cfg))  # the env as the run builds it (a skill reward adds the skill)
@@ -104,7 +104,7 @@ def test_unknown_option_names_the_group_and_the_choices():
 @pytest.mark.parametrize("reward,used", [("none", False), ("icm", False), ("rnd", False),
                                          ("empowerment", True), ("empowerment_icm", True)])
 def test_a_bound_no_reward_reads_is_recorded_as_unused(make_cfg, reward, used):
-    from empower_rl.train import bound_used
+    from empower_rl.build import bound_used
 
     assert bound_used(make_cfg(f"reward={reward}", "bound=vlb")) is used
 
@@ -113,7 +113,7 @@ def test_a_bound_no_reward_reads_is_recorded_as_unused(make_cfg, reward, used):
 def test_a_reward_declares_reading_the_bound_exactly_when_the_bound_changes_it(make_cfg, reward):
     """``bound_used`` reads the components' classes (``reads_bound``); held against the config
     itself: the resolved reward differs between bounds exactly when it is declared."""
-    from empower_rl.train import bound_used
+    from empower_rl.build import bound_used
 
     by_bound = {str(OmegaConf.to_container(make_cfg(f"reward={reward}", f"bound={b}").reward, resolve=True))
                 for b in group_options("bound")}

@@ -9,9 +9,9 @@ from hydra.utils import get_class
 from omegaconf import OmegaConf
 from torchrl.envs.utils import ExplorationType, check_env_specs, set_exploration_type
 
+from empower_rl.build import build
 from empower_rl.config import ENV_SETTINGS, group_options, sweep_jobs, validate
 from empower_rl.envs import make_env, probe_specs
-from empower_rl.train import build
 
 from .conftest import CONF, TINY, grid
 
@@ -49,7 +49,7 @@ def test_max_episode_steps_sets_the_training_episodes(make_cfg):
 # -- reward pipelines -------------------------------------------------------------------
 
 def pipeline(cfg, specs):
-    """The reward pipeline of ``cfg`` as train.build_pieces builds it: shapes from the specs
+    """The reward pipeline of ``cfg`` as build.build_pieces builds it: shapes from the specs
     of a one-env probe of the env."""
     return build(cfg.reward, observation_spec=specs.observation_spec, action_spec=specs.action_spec)
 
@@ -75,7 +75,7 @@ def test_reward_pipeline_on_the_env_path_and_the_batch_path(make_cfg, default_en
     optimizer step). Under a second each: not marked slow."""
     cfg = make_cfg(f"reward={reward}")
     env_cfg, specs = default_env
-    from empower_rl.train import env_config
+    from empower_rl.build import env_config
 
     if env_config(cfg) != env_cfg:  # a skill reward: the env as the run builds it, with the skill
         env_cfg = env_config(cfg)
@@ -128,7 +128,7 @@ def test_reward_pipeline_on_the_env_path_and_the_batch_path(make_cfg, default_en
 
 
 def test_every_reward_component_is_an_intrinsic_reward(make_cfg):
-    """What train.bound_used and the pipeline rely on: each component's _target_ is an
+    """What build.bound_used and the pipeline rely on: each component's _target_ is an
     IntrinsicReward (the contract of empower_rl/rewards/base.py)."""
     from empower_rl.rewards import IntrinsicReward
 

@@ -109,7 +109,8 @@ def test_diayn_without_a_skill_names_the_key():
 @pytest.mark.parametrize("reward", ["diayn", "empowerment_diayn"])
 def test_a_tiny_run_of_each_skill_reward_trains_and_the_policy_reads_the_skill(make_cfg, tmp_path, reward, algorithm):
     from empower_rl import checkpoint
-    from empower_rl.train import env_config, run
+    from empower_rl.build import env_config
+    from empower_rl.train import run
 
     from .conftest import TINY
 

@@ -7,9 +7,9 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
+from empower_rl.build import build_pieces
 from empower_rl.config import ConfigError, validate
 from empower_rl.envs import make_collector, make_env, probe_specs
-from empower_rl.train import build_pieces
 
 from .conftest import TINY
 

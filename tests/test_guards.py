@@ -56,8 +56,9 @@ def test_a_reward_error_is_a_non_finite_error():
 def test_a_nan_in_a_collected_batch_stops_the_update_before_any_reward_reads_it(make_cfg):
     """``train.update`` (what ``run`` calls on each batch) checks the batch first: a NaN
     action, which the env never returns, is named with the run's frame counter."""
+    from empower_rl.build import build_pieces
     from empower_rl.envs import make_env
-    from empower_rl.train import build_pieces, update
+    from empower_rl.train import update
 
     env_cfg, reward, algorithm = build_pieces(make_cfg(*TINY, "reward=icm"))
     env = make_env(env_cfg, num_envs=2, seed=0)

@@ -76,7 +76,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
 
 def test_the_parser_sees_function_level_and_relative_imports():
     assert "empower_rl.checkpoint" in imports("empower_rl.train")  # from empower_rl import checkpoint
-    assert "empower_rl.train" in imports("empower_rl.analysis.separation")  # inside a function
+    assert "empower_rl.build" in imports("empower_rl.analysis.separation")  # inside a function
     assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert find_cycle({"a": {"b"}, "b": set()}) is None
 

@@ -12,9 +12,10 @@ from tensordict import TensorDict
 from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from empower_rl.build import build
 from empower_rl.config import ConfigError
 from empower_rl.envs import make_env
-from empower_rl.train import build, run
+from empower_rl.train import run
 
 from .conftest import CONF, TINY
 

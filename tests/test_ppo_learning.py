@@ -30,7 +30,7 @@ def test_ppo_learns_pendulum():
     from empower_rl.algorithms.ppo import PPO
     from empower_rl.evaluate import Evaluator
 
-    probe = probe_specs(PENDULUM)  # shapes from a one-env probe, as train.build_pieces reads them
+    probe = probe_specs(PENDULUM)  # shapes from a one-env probe, as build.build_pieces reads them
     train_env = make_env(PENDULUM, num_envs=8, seed=0)  # seeds torch too: network init and sampling
     ppo = PPO(observation_spec=probe.observation_spec, action_spec=probe.action_spec,
               policy_keys=["observation"], hidden=(64, 64), lr=1e-3, gamma=0.9, epochs=10,

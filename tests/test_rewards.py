@@ -12,13 +12,13 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import Compose, DoubleToFloat, ParallelEnv, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
+from empower_rl.build import build
 from empower_rl.config import group_options
 from empower_rl.envs import make_env, make_task
 from empower_rl.rewards import RewardError, RewardMix, make_reward
 from empower_rl.rewards.disagreement import DisagreementReward
 from empower_rl.rewards.icm import ICMReward
 from empower_rl.rewards.rnd import RNDReward
-from empower_rl.train import build
 
 from .conftest import CONF
 

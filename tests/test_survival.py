@@ -399,7 +399,7 @@ def test_trim_csv_keeps_rows_up_to_the_checkpoint_frame(tmp_path):
 def test_wandb_group_is_one_curve_and_the_name_carries_a_used_bound():
     from hydra import compose, initialize_config_dir
 
-    from empower_rl.train import run_identity
+    from empower_rl.build import run_identity
 
     from .conftest import CONF
 

@@ -157,7 +157,7 @@ def collect_rate(env: str, overrides: list[str], batches: int) -> float:
     """Steady-state frames/s of the training collector with the PPO policy (first batch,
     the workers' start-up, excluded)."""
     from empower_rl.envs import make_collector
-    from empower_rl.train import build_pieces
+    from empower_rl.build import build_pieces
 
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=[f"env={env}", "reward=none", *overrides])
@@ -294,7 +294,7 @@ def sac_step_profile(env: str, updates: int) -> str:
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
     from empower_rl.envs import make_env
-    from empower_rl.train import build_pieces
+    from empower_rl.build import build_pieces
 
     torch.manual_seed(0)
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):

@@ -18,9 +18,9 @@ import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
+from empower_rl.build import bound_used, build
 from empower_rl.config import CONF_DIR
 from empower_rl.envs import make_collector, probe_specs
-from empower_rl.train import bound_used, build
 
 REWARDS = [("icm", None), ("disagreement", None), ("rnd", None), ("empowerment", "vlb"),
            ("empowerment", "kld"), ("empowerment", "jsd"), ("empowerment_icm", None)]

@@ -34,7 +34,7 @@ from empower_rl.errors import ConfigError
 
 def load_run(run_dir: Path):
     """The run's config, reward pipeline and algorithm, with the checkpoint's weights."""
-    from empower_rl.train import build_pieces
+    from empower_rl.build import build_pieces
 
     state = checkpoint.load(run_dir)
     cfg = OmegaConf.create(state["config"])

@@ -41,7 +41,7 @@ class VideoError(Exception):
 def load_policy(run_dir: Path):
     """``(env config, policy, frames trained)`` from ``run_dir``'s last checkpoint."""
     from empower_rl import checkpoint
-    from empower_rl.train import build_pieces
+    from empower_rl.build import build_pieces
 
     if checkpoint.existing(run_dir) is None:
         raise VideoError(f"{run_dir}: no checkpoint (checkpoints/last.pt); train first, or name a run directory")
