@@ -4,25 +4,33 @@ The one Hydra app behind ``empower-rl`` (the console entry point), ``python -m e
 and ``python train.py`` in a clone. It composes :data:`empower_rl.config.CONF_DIR` (the clone's
 top-level ``conf/``, or the copy a wheel ships inside the package) and hands the config to
 :func:`empower_rl.train.run`. Bad input (an unknown option, a non-positive budget, ...) is
-caught before Hydra writes any output: one line on stderr naming the key and what is accepted,
-exit status 2. A NaN or inf met while training (guards.py) stops the run with one line naming
-the key and the frame, exit status 3, the last good checkpoint kept.
+caught before Hydra writes any output. Every error that ends a run
+(:class:`empower_rl.errors.EndsRun`) ends the command the same way, with one line on stderr
+and the error's exit status (:func:`end`): bad input 2; a NaN or inf met while training
+(guards.py) 3, the last good checkpoint kept; a dead collector worker 1; Ctrl-C 130; a stop
+signal 128 + the signal, after its checkpoint.
 """
 
 from __future__ import annotations
 
 import os
 import sys
+from typing import NoReturn
 
 import hydra
 from omegaconf import DictConfig
 
-from empower_rl.config import CONF_DIR, ConfigError, preflight, sweep_subdir
+from empower_rl.config import CONF_DIR, preflight, sweep_subdir
+from empower_rl.errors import ConfigError, EndsRun
 
 
-def fail(err: Exception, status: int = 2) -> None:
-    print(f"error: {err}", file=sys.stderr)
-    sys.exit(status)
+def end(err: EndsRun) -> NoReturn:
+    """Print ``err``'s line on stderr (:meth:`~empower_rl.errors.EndsRun.line`) and exit
+    with its status (:attr:`~empower_rl.errors.EndsRun.exit_code`)."""
+    line = err.line()
+    if line is not None:
+        print(line, file=sys.stderr)
+    sys.exit(err.exit_code)
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
@@ -30,20 +38,12 @@ def main(cfg: DictConfig) -> None:
     """The Hydra task: one run (or one job of a sweep) of ``cfg``."""
     if cfg.evaluation.get("video") and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
         os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: offscreen rendering
-    from empower_rl.guards import EXIT_STATUS, NonFiniteError
-    from empower_rl.train import Interrupted, WorkerDied, run
+    from empower_rl.train import run
 
     try:
         run(cfg)
-    except ConfigError as err:
-        fail(err)
-    except NonFiniteError as err:  # a reward's too (RewardError); run shut the collector down
-        fail(err, EXIT_STATUS)
-    except WorkerDied as err:
-        fail(err, 1)
-    except Interrupted as err:
-        print(f"\n{err}", file=sys.stderr)
-        sys.exit(130)
+    except EndsRun as err:  # run has shut the collector down and saved what it could
+        end(err)
 
 
 def refuse_bad_input(argv: list[str]) -> list[str]:
@@ -55,7 +55,7 @@ def refuse_bad_input(argv: list[str]) -> list[str]:
         extra = sweep_subdir(argv)
         preflight([*argv, *extra])
     except ConfigError as err:
-        fail(err)
+        end(err)
     return extra
 
 

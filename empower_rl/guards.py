@@ -30,11 +30,15 @@ import torch
 from tensordict import TensorDictBase
 from torchrl.envs import Transform
 
+from empower_rl.errors import EndsRun
+
 EXIT_STATUS = 3  # train.py's exit status for a run stopped by a non-finite value (2: bad input)
 
 
-class NonFiniteError(RuntimeError):
+class NonFiniteError(RuntimeError, EndsRun):
     """A NaN or inf in a batch, an action or a loss; training must not go on from it."""
+
+    exit_code = EXIT_STATUS
 
 
 def check_finite(values: TensorDictBase | Mapping[str, object], *, where: str, frames: int,

@@ -28,6 +28,7 @@ from empower_rl.algorithms.base import Algorithm
 from empower_rl.build import bound_used, build_pieces, env_config, keeps_replay, run_identity, seed_everything
 from empower_rl.config import check_run_dir, validate
 from empower_rl.diagnostics import manipulation_metrics
+from empower_rl.errors import Interrupted, Stopped, WorkerDied
 from empower_rl.envs import make_collector
 from empower_rl.evaluate import Evaluator
 from empower_rl.guards import check_finite
@@ -247,18 +248,6 @@ def dead_worker(err: Exception, collector, wait_s: float = 30.0) -> str | None:
     return None
 
 
-class WorkerDied(RuntimeError):
-    """A collector worker process died (killed, or an env raised in ``step``)."""
-
-
-class Stopped(SystemExit):
-    """The run stopped at a safe point on a stop signal, its checkpoint written; the exit
-    status is 128 + the signal, as if the signal had ended it."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(128 + signum)
-
-
 class Clock:
     """``due()`` is true once each ``minutes`` of wall time (never when ``minutes`` is None)."""
 
@@ -271,10 +260,6 @@ class Clock:
             return False
         self.next = time.monotonic() + self.period
         return True
-
-
-class Interrupted(KeyboardInterrupt):
-    """Ctrl-C during training, after the checkpoint of the frames done so far was saved."""
 
 
 PROGRESS = ("train/episode_return", "train/success_rate", "eval/success_rate")
