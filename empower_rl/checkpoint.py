@@ -15,6 +15,8 @@ storage in place, the write cursor and the write count, and the frame count it b
 so a resumed off-policy run samples from the same experience instead of refilling an empty
 buffer. It is written to ``replay.tmp/`` and swapped in by renames; on resume a replay whose
 frame count differs from the checkpoint's is not used (one warning), never mixed in.
+
+A run saves and restores through one :class:`Checkpointer`, which knows what it saved when.
 """
 
 from __future__ import annotations
@@ -31,8 +33,10 @@ from typing import Any
 
 import numpy as np
 import torch
+from omegaconf import DictConfig, OmegaConf
 
 from empower_rl.errors import ConfigError
+from empower_rl.timing import Timer
 
 CHECKPOINT_DIR = "checkpoints"
 LAST = "last.pt"
@@ -302,3 +306,57 @@ def load_replay(resume: str | os.PathLike, buffer, *, frames: int) -> int:
         return 0
     buffer.loads(directory / "buffer")
     return len(buffer)
+
+
+class Checkpointer:
+    """What a run saved when. :meth:`save` writes the run's state (the algorithm, the reward
+    pipeline, the frame count, the RNG states and the resolved ``cfg``), and the replay buffer
+    beside it when ``replay`` is set, unless that frame count is saved already;
+    :meth:`restore` loads a checkpoint into the same pieces; :meth:`kept` says which
+    checkpoint stays (the line a stopped or killed run ends with).
+
+    ``saved_at`` is the frame count of the last checkpoint written to ``run_dir``, or of the
+    one a run resumed from there; None before either.
+    """
+
+    def __init__(self, run_dir: str | os.PathLike, cfg: DictConfig, *, algorithm: torch.nn.Module,
+                 reward: torch.nn.Module, replay: bool) -> None:
+        self.run_dir, self.cfg = Path(run_dir), cfg
+        self.algorithm, self.reward, self.replay = algorithm, reward, replay
+        self.saved_at: int | None = None
+
+    def restore(self, state: dict[str, Any], *, source: str | os.PathLike) -> None:
+        """Load ``state``, the checkpoint that ``resume=source`` named: the algorithm's and the
+        reward's state (both checked to fit before either loads), the RNG states and the
+        replay buffer saved with it."""
+        for module, part in ((self.algorithm, "algorithm"), (self.reward, "reward")):
+            check_fits(module, state[part], part=part, source=f"resume={source}")
+        self.algorithm.load_state_dict(state["algorithm"])
+        self.reward.load_state_dict(state["reward"])
+        set_rng_state(state["rng"])
+        frames = int(state["frames"])
+        if self.replay:
+            load_replay(source, self.algorithm.buffer, frames=frames)
+        if Path(source).resolve() == self.run_dir.resolve():  # the run's own: nothing new to save yet
+            self.saved_at = frames
+
+    def save(self, frames: int, *, timer: Timer | None = None) -> None:
+        """Checkpoint the run at ``frames`` (timed as ``checkpoint`` on ``timer``); nothing when
+        ``frames`` is saved already, and nothing new when the weights are not finite (:func:`save`)."""
+        with (timer or Timer())("checkpoint"):
+            if self.saved_at == frames:
+                return
+            path = save(self.run_dir, {"algorithm": self.algorithm.state_dict(), "reward": self.reward.state_dict(),
+                                       "frames": frames, "rng": rng_state(),
+                                       "config": OmegaConf.to_container(self.cfg, resolve=True)})
+            if path is not None:
+                self.saved_at = frames
+                if self.replay:
+                    save_replay(self.run_dir, self.algorithm.buffer, frames=frames)
+
+    def kept(self) -> str:
+        """Which checkpoint stays: ``checkpoint <path> (frame <n>)``, or that there is none yet."""
+        last = existing(self.run_dir)
+        if last is None:
+            return "no checkpoint written yet"
+        return f"checkpoint {last}" + (f" (frame {self.saved_at})" if self.saved_at is not None else "")

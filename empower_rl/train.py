@@ -1,14 +1,18 @@
 """``run(cfg)``: the training loop, read top to bottom like the paper's algorithm.
 
     collect        a batch [num_envs, T] from the collector's worker processes
-    add rewards    intrinsic rewards and their mix, in this process (DESIGN.md, data flow)
+    rewards +      intrinsic rewards and their mix, in this process (DESIGN.md, data flow); then
     update         the algorithm (algorithms/base.py): PPO trains the reward networks on the
                    batch, then its epochs; a replay learner stores the batch and trains both
                    on samples whose rewards it recomputes
+    evaluate       the deterministic policy every ``evaluation.every_frames`` and at the end
     log            extrinsic return and success (the headline), losses, frames/s, and where the
                    batch's wall time went: perf/<phase>_s, perf/other_s (empower_rl/timing.py)
     checkpoint     every ``checkpoint_every_frames`` and ``checkpoint_every_minutes``, at the
-                   end, and at the next batch after SIGTERM/SIGUSR1/SIGUSR2 (empower_rl.stopping)
+                   end, and at the next batch after SIGTERM/SIGUSR1/SIGUSR2 (empower_rl.stopping);
+                   a :class:`~empower_rl.checkpoint.Checkpointer` knows what it saved when
+
+The pieces are built by empower_rl.build; the errors that end a run are in empower_rl.errors.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from tensordict import TensorDictBase
 from empower_rl import checkpoint
 from empower_rl.algorithms.base import Algorithm
 from empower_rl.build import bound_used, build_pieces, env_config, keeps_replay, run_identity, seed_everything
+from empower_rl.checkpoint import Checkpointer
 from empower_rl.config import check_run_dir, validate
 from empower_rl.diagnostics import manipulation_metrics
 from empower_rl.errors import Interrupted, Stopped, WorkerDied
@@ -35,6 +40,201 @@ from empower_rl.guards import check_finite
 from empower_rl.logging import RunLogger
 from empower_rl.stopping import StopSignals
 from empower_rl.timing import Timer, breakdown, pop_phases
+
+
+def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, float]:
+    """Train as ``cfg`` says, writing logs and checkpoints into ``run_dir``; return the last
+    metrics. ``run_dir`` defaults to Hydra's output directory."""
+    validate(cfg)
+    run_dir = Path(run_dir or _hydra_run_dir())
+    with checkpoint.hold(run_dir):  # one training process per run directory
+        return _run(cfg, run_dir)
+
+
+def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
+    col, ev = cfg.collector, cfg.evaluation
+    resume, state = resume_from(cfg, run_dir)
+    frames = int(state["frames"]) if state is not None else 0
+    if frames >= col.total_frames:  # a finished job of a re-run sweep or a requeue
+        print(f"{run_dir}: already trained {frames} frames (collector.total_frames={col.total_frames}); "
+              "nothing to do", file=sys.stderr, flush=True)
+        return {}
+    env_cfg, reward, algorithm, saver = build_run(cfg, run_dir, state, source=resume)
+    del state
+    logger = open_logger(cfg, run_dir, frames=frames)
+    checkpoint_due, eval_due = Every(cfg.checkpoint_every_frames, frames), Every(ev.every_frames, frames)
+    checkpoint_clock = Clock(cfg.get("checkpoint_every_minutes"))
+    force_exit = ForceExit(saver)  # the second stop signal: kill the workers, say what is kept
+    signals = StopSignals(on_force=force_exit)
+    collector = evaluate = None
+    metrics: dict[str, float] = {}
+    tic = mark = time.perf_counter()  # mark: where a batch's wall time (perf/batch_s) starts, the last one's end
+    with signals:  # through shutdown too: a second signal exits at once even if shutdown hangs
+        try:
+            collector = force_exit.collector = start_collector(cfg, env_cfg, algorithm, frames=frames)
+            evaluate = Evaluator(env_cfg, episodes=ev.episodes, seed=cfg.seed + 1) if ev.every_frames else None
+            logger.open_progress()  # after the workers started: one bar, not broken by their start-up
+            batches = iter(collector)
+            while signals.received is None:
+                timer = Timer()  # the batch's phases, perf/<phase>_s (empower_rl/timing.py)
+                # -- collect
+                if (batch := collect(batches, collector, saver, frames=frames)) is None:
+                    break
+                collected = time.perf_counter()
+                timer.add("collect", collected - tic)
+                # -- rewards + update
+                batch, metrics = update(batch.to(cfg.device), reward, algorithm, frames=frames, timer=timer)
+                collector.update_policy_weights_()
+                frames += batch.numel()
+                metrics.update(batch_metrics(batch, env_cfg, tic=tic, collected=collected))
+                last = frames >= col.total_frames
+                # -- evaluate
+                if evaluate is not None and (eval_due.due(frames) or last):
+                    metrics.update(evaluation(evaluate, algorithm.policy, logger, timer=timer, frames=frames,
+                                              videos=run_dir / "videos" if ev.get("video") else None))
+                # -- log
+                timed = pop_phases(metrics)  # the algorithm's phases: logged with the breakdown below
+                logger.log(metrics, step=frames)
+                logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in PROGRESS if k in metrics})
+                # -- checkpoint (both periods advance), after the log: a checkpoint never gets ahead of the logs
+                if checkpoint_due.due(frames) | checkpoint_clock.due() or last:
+                    saver.save(frames, timer=timer)
+                # the batch's time breakdown, its checkpoint included: one row per phase
+                mark = log_breakdown(logger, metrics, timed, timer, since=mark, frames=frames)
+                tic = time.perf_counter()
+            saver.save(frames)  # the end, or the stop signal's safe point
+        except KeyboardInterrupt:
+            saver.save(frames)  # an interrupted run keeps every frame it trained on
+            raise Interrupted(f"interrupted at frame {frames}; checkpoint saved, continue with resume={run_dir}") from None
+        finally:
+            shut_down(collector, logger, evaluate)
+    if signals.received is not None:
+        print(f"{signals.name}: stopped at frame {frames}; {saver.kept()}; continue with "
+              f"resume=auto in the same run directory", file=sys.stderr, flush=True)
+        signals.chain()  # a launcher's own handler (submitit: requeue this job)
+        raise Stopped(signals.received)
+    return metrics
+
+
+# -- setup and teardown ------------------------------------------------------------------
+
+
+def resume_from(cfg: DictConfig, run_dir: Path) -> tuple[str | None, dict | None]:
+    """The checkpoint to continue from and its state, (None, None) for a fresh start:
+    ``resume=auto`` is ``run_dir``'s own when it has one (a requeued job, a sweep re-run into
+    the same directory); ``resume=null`` refuses a ``run_dir`` that holds a run."""
+    check_run_dir(run_dir, cfg.resume)
+    resume = cfg.resume
+    if resume == "auto":
+        resume = str(run_dir) if checkpoint.existing(run_dir) is not None else None
+    return resume, checkpoint.load(resume) if resume is not None else None
+
+
+def build_run(cfg: DictConfig, run_dir: Path, state: dict | None, *, source: str | None):
+    """The run's env config, reward pipeline, algorithm and checkpointer, seeded by
+    ``cfg.seed``, restored from ``state`` (the checkpoint ``resume=source`` named) if given."""
+    seed_everything(cfg.seed)
+    env_cfg, reward, algorithm = build_pieces(cfg)
+    if added := env_config(cfg, note=True)[1]:
+        print(f"{run_dir}: {added}", file=sys.stderr, flush=True)
+    saver = Checkpointer(run_dir, cfg, algorithm=algorithm, reward=reward, replay=keeps_replay(cfg, algorithm))
+    if state is not None:
+        saver.restore(state, source=source)
+    return env_cfg, reward, algorithm, saver
+
+
+def open_logger(cfg: DictConfig, run_dir: Path, *, frames: int) -> RunLogger:
+    """The run's logger (CSV, and W&B / TensorBoard as ``cfg.logger`` says), named by
+    :func:`~empower_rl.build.run_identity`, continuing at ``frames``."""
+    col = cfg.collector
+    name, group, tags = run_identity(cfg)
+    return RunLogger(
+        run_dir, backends=list(cfg.logger.backends), mode=cfg.logger.get("mode", "offline"), name=name,
+        project=cfg.logger.project, group=group, tags=tags,
+        config={**OmegaConf.to_container(cfg, resolve=True), "bound_used": bound_used(cfg)},
+        total_frames=frames + -(-(col.total_frames - frames) // col.frames_per_batch) * col.frames_per_batch,
+        start_frame=frames, progress=cfg.progress,  # the bar's total: whole batches, as the collector collects
+    )
+
+
+def start_collector(cfg: DictConfig, env_cfg: dict, algorithm: Algorithm, *, frames: int):
+    """The collector of the frames left after ``frames``, its workers started with the stop
+    signals ignored (they leave them to this process, empower_rl.stopping)."""
+    col = cfg.collector
+    with StopSignals.ignored():
+        return make_collector(
+            env_cfg, algorithm.policy, num_envs=col.num_envs, num_workers=col.num_workers,
+            frames_per_batch=col.frames_per_batch, total_frames=col.total_frames - frames,
+            seed=cfg.seed + frames, device=cfg.device, stagger=bool(col.get("stagger", False)),
+        )
+
+
+def shut_down(collector, logger: RunLogger, evaluate: Evaluator | None) -> None:
+    """Stop the workers, flush and close the logs, close the evaluation envs."""
+    if collector is not None:
+        collector.shutdown()
+    logger.close()
+    if evaluate is not None:
+        evaluate.close()
+
+
+class ForceExit:
+    """The second stop signal's handler (:class:`~empower_rl.stopping.StopSignals` exits after
+    it): kill the collector's workers, once they run, and say which checkpoint stays."""
+
+    def __init__(self, saver: Checkpointer) -> None:
+        self.saver, self.collector = saver, None
+
+    def __call__(self, signum: int) -> None:
+        for proc in getattr(self.collector, "procs", ()):
+            with contextlib.suppress(Exception):
+                proc.kill()
+        print(f"{signal.Signals(signum).name} again: exiting now; {self.saver.kept()}", file=sys.stderr, flush=True)
+
+
+# -- the phases of a batch ---------------------------------------------------------------
+
+
+def collect(batches, collector, saver: Checkpointer, *, frames: int) -> TensorDictBase | None:
+    """The collector's next batch (None when it has collected them all). A dead worker ends
+    the run with :class:`~empower_rl.errors.WorkerDied`, after a checkpoint of ``frames``."""
+    try:
+        return next(batches)
+    except StopIteration:
+        return None
+    except (RuntimeError, ValueError) as err:
+        # TorchRL: "At least one process failed: worker 0 (exit code -9)"; or, when the
+        # failed worker has not exited yet as TorchRL checks it, multiprocessing's
+        # "Cannot close a process while it is still running" (a race under load)
+        which = dead_worker(err, collector)
+        if which is None:
+            raise
+        saver.save(frames)  # the networks are between updates: nothing trained is lost
+        raise WorkerDied(f"collector {which.replace(' (', ' died (', 1)} at frame {frames}; "
+                         f"{saver.kept()}; continue with resume=auto") from None
+
+
+def update(batch: TensorDictBase, reward, algorithm: Algorithm, *, frames: int,
+           timer: Timer | None = None) -> tuple[TensorDictBase, dict[str, float]]:
+    """Intrinsic rewards on the collected batch (statistics folded in once per batch; timed as
+    ``reward_compute`` on ``timer``), then the algorithm's update, which trains the reward
+    networks too (``reward_data``) and reports its own phases (empower_rl/timing.py)."""
+    # non-finite values stop the run where they first appear (guards.py), before a reward
+    # or a loss reads them and before a NaN weight is ever checkpointed
+    check_finite(batch, where="collected batch", frames=frames)
+    with (timer or Timer())("reward_compute"):
+        batch = reward.apply(batch, frames=frames)
+    metrics = algorithm.update(batch, frames=frames)
+    check_finite(metrics, where="losses", frames=frames, prefix="loss/")
+    return batch, metrics
+
+
+def batch_metrics(batch: TensorDictBase, env_cfg: dict, *, tic: float, collected: float) -> dict[str, float]:
+    """The batch's episodes (:func:`episode_metrics`), frames/s since ``tic`` (the batch's
+    collection began) and ``perf/update_s`` since ``collected``."""
+    toc = time.perf_counter()
+    return {**episode_metrics(batch, env_cfg.get("success_key")),
+            "perf/frames_per_s": batch.numel() / (toc - tic), "perf/update_s": toc - collected}
 
 
 def episode_metrics(batch: TensorDictBase, success_key: str | None) -> dict[str, float]:
@@ -56,177 +256,31 @@ def episode_metrics(batch: TensorDictBase, success_key: str | None) -> dict[str,
     return metrics
 
 
-def update(batch: TensorDictBase, reward, algorithm: Algorithm, *, frames: int,
-           timer: Timer | None = None) -> tuple[TensorDictBase, dict[str, float]]:
-    """Intrinsic rewards on the collected batch (statistics folded in once per batch; timed as
-    ``reward_compute`` on ``timer``), then the algorithm's update, which trains the reward
-    networks too (``reward_data``) and reports its own phases (empower_rl/timing.py)."""
-    # non-finite values stop the run where they first appear (guards.py), before a reward
-    # or a loss reads them and before a NaN weight is ever checkpointed
-    check_finite(batch, where="collected batch", frames=frames)
-    with (timer or Timer())("reward_compute"):
-        batch = reward.apply(batch, frames=frames)
-    metrics = algorithm.update(batch, frames=frames)
-    check_finite(metrics, where="losses", frames=frames, prefix="loss/")
-    return batch, metrics
-
-
-def resolve_resume(cfg: DictConfig, run_dir: Path) -> str | None:
-    """The checkpoint to continue from: ``resume=auto`` is ``run_dir``'s own when it has one
-    (a requeued job, a sweep re-run into the same directory), else a fresh start."""
-    if cfg.resume == "auto":
-        return str(run_dir) if checkpoint.existing(run_dir) is not None else None
-    return cfg.resume
-
-
-def run(cfg: DictConfig, run_dir: str | os.PathLike | None = None) -> dict[str, float]:
-    """Train as ``cfg`` says, writing logs and checkpoints into ``run_dir``; return the last
-    metrics. ``run_dir`` defaults to Hydra's output directory."""
-    validate(cfg)
-    run_dir = Path(run_dir or _hydra_run_dir())
-    with checkpoint.hold(run_dir):  # one training process per run directory
-        return _run(cfg, run_dir)
-
-
-def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
-    check_run_dir(run_dir, cfg.resume)
-    resume = resolve_resume(cfg, run_dir)
-    col, ev = cfg.collector, cfg.evaluation
-    state = checkpoint.load(resume) if resume is not None else None
-    frames = int(state["frames"]) if state is not None else 0
-    if frames >= col.total_frames:  # a finished job of a re-run sweep or a requeue
-        print(f"{run_dir}: already trained {frames} frames (collector.total_frames={col.total_frames}); "
-              "nothing to do", file=sys.stderr, flush=True)
-        return {}
-    seed_everything(cfg.seed)
-    env_cfg, reward, algorithm = build_pieces(cfg)
-    added = env_config(cfg, note=True)[1]
-    if added:
-        print(f"{run_dir}: {added}", file=sys.stderr, flush=True)
-    if state is not None:
-        for module, part in ((algorithm, "algorithm"), (reward, "reward")):  # both fit, before either loads
-            checkpoint.check_fits(module, state[part], part=part, source=f"resume={resume}")
-        algorithm.load_state_dict(state["algorithm"])
-        reward.load_state_dict(state["reward"])
-        checkpoint.set_rng_state(state["rng"])
-        if keeps_replay(cfg, algorithm):
-            checkpoint.load_replay(resume, algorithm.buffer, frames=frames)
-    del state
-    saved_at = frames if resume is not None and Path(resume).resolve() == run_dir.resolve() else None
-
-    def save() -> None:
-        nonlocal saved_at
-        if saved_at == frames:  # nothing new since the last checkpoint
-            return
-        path = checkpoint.save(run_dir, {"algorithm": algorithm.state_dict(), "reward": reward.state_dict(),
-                                         "frames": frames, "rng": checkpoint.rng_state(),
-                                         "config": OmegaConf.to_container(cfg, resolve=True)})
-        if path is not None:
-            saved_at = frames
-            if keeps_replay(cfg, algorithm):
-                checkpoint.save_replay(run_dir, algorithm.buffer, frames=frames)
-
-    name, group, tags = run_identity(cfg)
-    logger = RunLogger(
-        run_dir, backends=list(cfg.logger.backends), mode=cfg.logger.get("mode", "offline"), name=name,
-        project=cfg.logger.project, group=group, tags=tags,
-        config={**OmegaConf.to_container(cfg, resolve=True), "bound_used": bound_used(cfg)},
-        total_frames=frames + -(-(col.total_frames - frames) // col.frames_per_batch) * col.frames_per_batch,
-        start_frame=frames, progress=cfg.progress,  # the bar's total: whole batches, as the collector collects
-    )
-    collector = evaluate = None
-    signals = StopSignals(on_force=lambda signum: _force_exit(signum, collector, run_dir, saved_at))
-    every = Every(cfg.checkpoint_every_frames, frames), Every(ev.every_frames, frames)
-    clock = Clock(cfg.get("checkpoint_every_minutes"))
-    tic, metrics = time.perf_counter(), {}
-    mark = tic  # where the batch's wall time (perf/batch_s) starts: the previous batch's end
-    with signals:  # through shutdown too: a second signal exits at once even if shutdown hangs
-        try:
-            with StopSignals.ignored():  # the workers leave the stop signals to this process
-                collector = make_collector(
-                    env_cfg, algorithm.policy, num_envs=col.num_envs, num_workers=col.num_workers,
-                    frames_per_batch=col.frames_per_batch, total_frames=col.total_frames - frames,
-                    seed=cfg.seed + frames, device=cfg.device, stagger=bool(col.get("stagger", False)),
-                )
-            evaluate = Evaluator(env_cfg, episodes=ev.episodes, seed=cfg.seed + 1) if ev.every_frames else None
-            logger.open_progress()  # after the workers started: one bar, not broken by their start-up
-            batches = iter(collector)
-            while signals.received is None:
-                timer = Timer()  # the batch's phases, perf/<phase>_s (empower_rl/timing.py)
-                try:
-                    batch = next(batches)  # collect
-                except StopIteration:
-                    break
-                except (RuntimeError, ValueError) as err:
-                    # TorchRL: "At least one process failed: worker 0 (exit code -9)"; or, when the
-                    # failed worker has not exited yet as TorchRL checks it, multiprocessing's
-                    # "Cannot close a process while it is still running" (a race under load)
-                    which = dead_worker(err, collector)
-                    if which is None:
-                        raise
-                    save()  # the networks are between updates: nothing trained is lost
-                    raise WorkerDied(f"collector {which.replace(' (', ' died (', 1)} at frame {frames}; "
-                                     f"{_kept(run_dir, saved_at)}; continue with resume=auto") from None
-                collected = time.perf_counter()
-                timer.add("collect", collected - tic)
-                batch, metrics = update(batch.to(cfg.device), reward, algorithm, frames=frames, timer=timer)
-                collector.update_policy_weights_()
-                frames += batch.numel()
-                toc = time.perf_counter()
-                metrics.update(episode_metrics(batch, env_cfg.get("success_key")))
-                metrics.update({"perf/frames_per_s": batch.numel() / (toc - tic), "perf/update_s": toc - collected})
-                if evaluate is not None and (every[1].due(frames) or frames >= col.total_frames):
-                    with timer("evaluation"):
-                        metrics.update(evaluate(algorithm.policy))
-                        if ev.get("video"):
-                            logger.log_videos(evaluate.videos(algorithm.policy, run_dir / "videos", frames=frames),
-                                              step=frames)
-                timed = pop_phases(metrics)  # the algorithm's phases: logged with the breakdown below
-                logger.log(metrics, step=frames)  # log
-                logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in PROGRESS if k in metrics})
-                # checkpoint (both periods advance), after the log: a checkpoint never gets ahead of the logs
-                if every[0].due(frames) | clock.due() or frames >= col.total_frames:
-                    with timer("checkpoint"):
-                        save()
-                # the batch's time breakdown, its checkpoint included: one row per phase
-                now = time.perf_counter()
-                perf = breakdown(now - mark, timed, timer.metrics())
-                mark = now
-                logger.log(perf, step=frames)
-                metrics.update(perf)
-                tic = time.perf_counter()
-            save()  # the end, or the stop signal's safe point
-        except KeyboardInterrupt:
-            save()  # an interrupted run keeps every frame it trained on
-            raise Interrupted(f"interrupted at frame {frames}; checkpoint saved, continue with resume={run_dir}") from None
-        finally:
-            if collector is not None:
-                collector.shutdown()
-            logger.close()
-            if evaluate is not None:
-                evaluate.close()
-    if signals.received is not None:
-        print(f"{signals.name}: stopped at frame {frames}; {_kept(run_dir, saved_at)}; continue with "
-              f"resume=auto in the same run directory", file=sys.stderr, flush=True)
-        signals.chain()  # a launcher's own handler (submitit: requeue this job)
-        raise Stopped(signals.received)
+def evaluation(evaluate: Evaluator, policy, logger: RunLogger, *, timer: Timer, frames: int,
+               videos: Path | None) -> dict[str, float]:
+    """The deterministic policy's ``eval/`` metrics, and its GIFs logged when ``videos`` names
+    their directory; timed as ``evaluation`` on ``timer``."""
+    with timer("evaluation"):
+        metrics = evaluate(policy)
+        if videos is not None:
+            logger.log_videos(evaluate.videos(policy, videos, frames=frames), step=frames)
     return metrics
 
 
-def _kept(run_dir: Path, saved_at: int | None) -> str:
-    last = checkpoint.existing(run_dir)
-    if last is None:
-        return "no checkpoint written yet"
-    return f"checkpoint {last}" + (f" (frame {saved_at})" if saved_at is not None else "")
+#: the metrics the progress bar shows, by their last name part
+PROGRESS = ("train/episode_return", "train/success_rate", "eval/success_rate")
 
 
-def _force_exit(signum: int, collector, run_dir: Path, saved_at: int | None) -> None:
-    """The second stop signal: kill the workers, say what is kept; the caller exits."""
-    for proc in getattr(collector, "procs", ()):
-        with contextlib.suppress(Exception):
-            proc.kill()
-    print(f"{signal.Signals(signum).name} again: exiting now; {_kept(run_dir, saved_at)}",
-          file=sys.stderr, flush=True)
+def log_breakdown(logger: RunLogger, metrics: dict[str, float], timed: dict[str, float], timer: Timer, *,
+                  since: float, frames: int) -> float:
+    """Log the batch's wall time since ``since`` (the previous batch's mark) split into its
+    phases (the algorithm's ``timed`` and the loop's ``timer``), into ``metrics`` too; return
+    the new mark."""
+    now = time.perf_counter()
+    perf = breakdown(now - since, timed, timer.metrics())
+    logger.log(perf, step=frames)
+    metrics.update(perf)
+    return now
 
 
 def dead_worker(err: Exception, collector, wait_s: float = 30.0) -> str | None:
@@ -248,21 +302,7 @@ def dead_worker(err: Exception, collector, wait_s: float = 30.0) -> str | None:
     return None
 
 
-class Clock:
-    """``due()`` is true once each ``minutes`` of wall time (never when ``minutes`` is None)."""
-
-    def __init__(self, minutes: float | None) -> None:
-        self.period = None if minutes is None else 60.0 * float(minutes)
-        self.next = None if self.period is None else time.monotonic() + self.period
-
-    def due(self) -> bool:
-        if self.next is None or time.monotonic() < self.next:
-            return False
-        self.next = time.monotonic() + self.period
-        return True
-
-
-PROGRESS = ("train/episode_return", "train/success_rate", "eval/success_rate")
+# -- the triggers ------------------------------------------------------------------------
 
 
 class Every:
@@ -276,6 +316,20 @@ class Every:
         if self.next is None or frames < self.next:
             return False
         self.next = (frames // self.period + 1) * self.period
+        return True
+
+
+class Clock:
+    """``due()`` is true once each ``minutes`` of wall time (never when ``minutes`` is None)."""
+
+    def __init__(self, minutes: float | None) -> None:
+        self.period = None if minutes is None else 60.0 * float(minutes)
+        self.next = None if self.period is None else time.monotonic() + self.period
+
+    def due(self) -> bool:
+        if self.next is None or time.monotonic() < self.next:
+            return False
+        self.next = time.monotonic() + self.period
         return True
 
 

@@ -15,8 +15,10 @@ import pytest
 import torch
 
 from empower_rl import checkpoint
+from empower_rl.checkpoint import Checkpointer
 from empower_rl.config import ConfigError
-from empower_rl.train import Clock, run
+from empower_rl.timing import Timer
+from empower_rl.train import Clock, Every, ForceExit, run
 
 from .conftest import ROOT, TINY, copy_run
 
@@ -171,6 +173,87 @@ def test_a_truncated_last_checkpoint_resumes_from_the_one_before(make_cfg, tmp_p
     assert checkpoint.load(run_dir)["frames"] == 300
     # the row of frame 200 from the first attempt was dropped and written again: one axis
     assert [s for s in steps(run_dir, "loss/policy")] == [100, 200, 300]
+
+
+def _pieces(replay: bool = True) -> tuple[torch.nn.Module, torch.nn.Module]:
+    """A stand-in algorithm (with a replay buffer) and reward: what a Checkpointer saves."""
+    from torchrl.data import LazyTensorStorage, ReplayBuffer
+
+    algorithm, reward = torch.nn.Linear(2, 2), torch.nn.Linear(3, 1)
+    algorithm.buffer = ReplayBuffer(storage=LazyTensorStorage(8)) if replay else None
+    return algorithm, reward
+
+
+def test_the_checkpointer_writes_each_frame_count_once_and_says_what_it_kept(tmp_path):
+    from omegaconf import OmegaConf
+    from tensordict import TensorDict
+
+    algorithm, reward = _pieces()
+    algorithm.buffer.extend(TensorDict({"x": torch.arange(4.0)}, [4]))
+    cfg = OmegaConf.create({"seed": 3, "name": "s${seed}"})
+    saver = Checkpointer(tmp_path, cfg, algorithm=algorithm, reward=reward, replay=True)
+    assert saver.saved_at is None and saver.kept() == "no checkpoint written yet"
+    timer = Timer()
+    saver.save(100, timer=timer)
+    last = tmp_path / "checkpoints" / "last.pt"
+    assert saver.saved_at == 100 and saver.kept() == f"checkpoint {last} (frame 100)"
+    assert set(timer.metrics()) == {"perf/checkpoint_s"}
+    assert (tmp_path / "checkpoints" / "replay" / "frames").read_text() == "100"
+    written = last.stat().st_mtime_ns
+    saver.save(100)  # nothing new since: not written again, the one before not rotated away
+    assert last.stat().st_mtime_ns == written and not (tmp_path / "checkpoints" / "previous.pt").exists()
+    state = checkpoint.load(tmp_path)
+    assert state["frames"] == 100 and state["config"] == {"seed": 3, "name": "s3"}  # resolved
+
+    with torch.no_grad():
+        algorithm.weight[0, 0] = float("nan")
+    with pytest.warns(UserWarning, match="not written at frame 200"):
+        saver.save(200)
+    assert saver.saved_at == 100 and saver.kept() == f"checkpoint {last} (frame 100)"
+
+    # restored into fresh pieces: from this run's own directory it counts as saved, from another's not
+    for run_dir, saved_at in ((tmp_path, 100), (tmp_path / "other", None)):
+        fresh, fresh_reward = _pieces()
+        resumed = Checkpointer(run_dir, cfg, algorithm=fresh, reward=fresh_reward, replay=True)
+        resumed.restore(state, source=str(tmp_path))
+        assert resumed.saved_at == saved_at and len(fresh.buffer) == 4
+        assert torch.equal(fresh.weight, state["algorithm"]["weight"])
+        assert torch.equal(fresh_reward.weight, state["reward"]["weight"])
+    written = last.stat().st_mtime_ns
+    resumed = Checkpointer(tmp_path, cfg, algorithm=_pieces(replay=False)[0], reward=reward, replay=False)
+    resumed.restore(state, source=str(tmp_path))
+    resumed.save(100)  # a resumed run that stops before its first batch writes nothing
+    assert last.stat().st_mtime_ns == written
+
+
+def test_a_second_stop_signal_kills_the_workers_and_names_the_kept_checkpoint(tmp_path, capsys):
+    class Worker:
+        killed = False
+
+        def kill(self) -> None:
+            self.killed = True
+
+    algorithm, reward = _pieces(replay=False)
+    from omegaconf import OmegaConf
+
+    saver = Checkpointer(tmp_path, OmegaConf.create(), algorithm=algorithm, reward=reward, replay=False)
+    force_exit = ForceExit(saver)  # armed before the collector exists: nothing to kill yet
+    force_exit(signal.SIGTERM)
+    assert capsys.readouterr().err == "SIGTERM again: exiting now; no checkpoint written yet\n"
+    saver.save(100)
+    force_exit.collector = type("Collector", (), {"procs": [Worker(), Worker()]})()
+    force_exit(signal.SIGUSR1)
+    assert all(proc.killed for proc in force_exit.collector.procs)
+    assert capsys.readouterr().err == (f"SIGUSR1 again: exiting now; checkpoint {tmp_path}/checkpoints/last.pt "
+                                       "(frame 100)\n")
+
+
+def test_frame_triggers_fire_once_per_period_passed():
+    checkpoint_due, never = Every(300, start=0), Every(None, start=0)
+    assert [f for f in range(100, 1300, 100) if checkpoint_due.due(f)] == [300, 600, 900, 1200]
+    resumed = Every(300, start=450)  # a resumed run: the next multiple after its start
+    assert [f for f in (500, 600, 650, 1000) if resumed.due(f)] == [600, 1000]
+    assert not any(never.due(f) for f in range(0, 10_000, 100))
 
 
 def test_checkpoint_clock(monkeypatch):
