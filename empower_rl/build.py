@@ -35,7 +35,8 @@ def bound_used(cfg: DictConfig) -> bool:
 
 
 def run_identity(cfg: DictConfig) -> tuple[str, str, list[str]]:
-    """The run's name, W&B group and tags, from Hydra's runtime choices.
+    """The run's name, W&B group and tags, from Hydra's runtime choices (read from the config
+    itself when it was composed without them, :func:`empower_rl.config.config_choice`).
 
     A W&B group is one curve of a figure: the figure (``logger.group``, else the experiment,
     else the env) with the algorithm, the reward and, when the reward reads it, the bound, so

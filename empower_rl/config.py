@@ -7,6 +7,7 @@ is accepted; ``train.py`` prints it and exits with status 2.
 from __future__ import annotations
 
 import fnmatch
+import functools
 import math
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -513,9 +514,57 @@ def hydra_choices() -> dict[str, str]:
 
 def _choice(cfg: DictConfig, group: str) -> str | None:
     """Hydra's choice for ``group``: from ``cfg``'s hydra node when composed with it
-    (preflight), else from the running Hydra app; None when unset or outside Hydra."""
+    (preflight), else from the running Hydra app, else read from ``cfg`` itself
+    (:func:`config_choice`: a config that ``compose()`` made without Hydra's node); None when
+    unset or when the config does not tell."""
     choice = OmegaConf.select(cfg, f"hydra.runtime.choices.{group}", default=None)
-    return choice if choice is not None else hydra_choices().get(group)
+    if choice is None:
+        choice = hydra_choices().get(group)
+    return choice if choice is not None else config_choice(cfg, group)
+
+
+def config_choice(cfg: DictConfig, group: str, conf_dir: Path = CONF_DIR) -> str | None:
+    """The option of ``group`` whose file ``cfg.<group>`` was composed from, read from the
+    config alone: the one option with the same ``name`` (an env) or, for a node without one,
+    the same ``_target_``s (an algorithm; a reward with its components; a bound). None for a
+    group that ``cfg`` holds no node of (an experiment), and when no option or several fit."""
+    node = cfg.get(group) if "/" not in group else None
+    want = _identity(node) if isinstance(node, DictConfig) else None
+    if want is None:
+        return None
+    dirs = tuple(config_dirs(_searchpath(cfg), conf_dir))
+    files = tuple((p, p.stat().st_mtime_ns) for d in dirs for p in sorted((d / group).glob("*.yaml")))
+    fits = [option for option, identity in _identities(dirs, group, files).items() if identity == want]
+    return fits[0] if len(fits) == 1 else None
+
+
+@functools.lru_cache(maxsize=64)
+def _identities(dirs: tuple[Path, ...], group: str, files: tuple) -> dict[str, tuple | None]:
+    """:func:`_identity` of each option of ``group`` (cached while its ``files`` stay as they were)."""
+    return {p.stem: _identity(_option(dirs, group, p.stem)) for p, _ in files}
+
+
+def _identity(node: DictConfig) -> tuple | None:
+    """What tells an option of a group apart from the others (:func:`config_choice`)."""
+    if "name" in node and not OmegaConf.is_interpolation(node, "name"):
+        return ("name", node.name)
+    targets = {str(n._target_) for _, n in target_nodes(node)} | ({str(node._target_)} if "_target_" in node else set())
+    return ("targets", frozenset(targets)) if targets else None
+
+
+def _option(dirs: tuple[Path, ...], group: str, option: str, seen: tuple[str, ...] = ()) -> DictConfig:
+    """The file of ``group``'s ``option`` as composed with the options of its own group that
+    its defaults list names (``_self_`` last unless placed, as Hydra orders them); what the
+    list says about other groups is left out."""
+    path = next((p for d in dirs if (p := d / group / f"{option}.yaml").is_file()), None)
+    if path is None or option in seen:
+        return OmegaConf.create()
+    node = OmegaConf.load(path)
+    defaults = list(node.pop("defaults", None) or [])
+    parts = [node if entry == "_self_" else _option(dirs, group, entry, (*seen, option))
+             for entry in (defaults if "_self_" in defaults else [*defaults, "_self_"])
+             if isinstance(entry, str) and "/" not in entry and "@" not in entry]
+    return OmegaConf.merge(*parts)
 
 
 def check_run_dir(run_dir: str | Path, resume: str | None) -> None:

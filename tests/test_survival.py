@@ -499,6 +499,55 @@ def test_wandb_group_is_one_curve_and_the_name_carries_a_used_bound():
     assert group == "fig3a_box-ppo-disagreement"
 
 
+@pytest.mark.parametrize("overrides", [
+    ("algorithm=sac", "env=fetch_sphere", "reward=icm"),
+    ("algorithm=ddpg_her", "env=fetch_pick_place", "reward=none"),
+    ("reward=empowerment_diayn", "bound=vlb", "seed=2"),
+    ("env=pr2_box", "reward=empowerment"),  # the env picks the bound
+    ("method=her",),
+    ("experiment=fig4_offpolicy",),
+], ids=lambda o: " ".join(o))
+def test_a_run_composed_without_hydras_runtime_is_named_by_its_config(overrides):
+    """``compose()`` without ``return_hydra_config`` (the tools: ``python -m
+    empower_rl.analysis.bench``; the tests) leaves no Hydra choices to read: the name, group
+    and tags come from the config itself, as the command line's would (issue 28: not
+    ``ppo-none-...``); the experiment, which leaves no node of its own, is the one tag missing."""
+    from hydra import compose, initialize_config_dir
+
+    from empower_rl.build import run_identity
+
+    from .conftest import CONF
+
+    with initialize_config_dir(str(CONF), version_base="1.3"):
+        cli = run_identity(compose("config", overrides=list(overrides), return_hydra_config=True))
+        bare = run_identity(compose("config", overrides=list(overrides)))
+    assert bare[:2] == cli[:2]
+    assert bare[2] == [t for t in cli[2] if not t.startswith("experiment:")]
+    if overrides[0] == "algorithm=sac":
+        assert bare[0] == "sac-icm-fetch_sphere-s0"
+
+
+def test_a_config_that_no_option_fits_names_no_choice(tmp_path):
+    import shutil
+
+    from hydra import compose, initialize_config_dir
+
+    from empower_rl.config import config_choice
+
+    from .conftest import CONF
+
+    conf = tmp_path / "conf"
+    shutil.copytree(CONF, conf)
+    (conf / "algorithm" / "ppo_big.yaml").write_text("defaults:\n  - ppo\n  - _self_\nhidden: [256, 256]\n")
+    with initialize_config_dir(str(conf), version_base="1.3"):
+        cfg = compose("config", overrides=["algorithm=sac", "+algorithm.extra=1"])
+        ppo = compose("config", overrides=["algorithm=ppo_big"])
+    assert config_choice(cfg, "algorithm", conf) == "sac" and config_choice(cfg, "experiment", conf) is None
+    assert config_choice(ppo, "algorithm", conf) is None  # ppo and ppo_big: the same class, either
+    cfg.algorithm._target_ = "empower_rl.algorithms.base.Algorithm"
+    assert config_choice(cfg, "algorithm", conf) is None
+
+
 def test_the_slurm_launcher_asks_for_the_pre_timeout_signal_and_requeues(tmp_path):
     """conf/hydra/launcher/slurm.yaml composes over submitit's Slurm launcher, and the sbatch
     script submitit writes from it carries the time limit and the pre-timeout signal."""
