@@ -1,18 +1,19 @@
 """``run(cfg)``: the training loop, read top to bottom like the paper's algorithm.
 
-    collect        a batch [num_envs, T] from the collector's worker processes
-    rewards +      intrinsic rewards and their mix, in this process (DESIGN.md, data flow); then
-    update         the algorithm (algorithms/base.py): PPO trains the reward networks on the
-                   batch, then its epochs; a replay learner stores the batch and trains both
-                   on samples whose rewards it recomputes
-    evaluate       the deterministic policy every ``evaluation.every_frames`` and at the end
-    log            extrinsic return and success (the headline), losses, frames/s, and where the
-                   batch's wall time went: perf/<phase>_s, perf/other_s (empower_rl/timing.py)
-    checkpoint     every ``checkpoint_every_frames`` and ``checkpoint_every_minutes``, at the
-                   end, and at the next batch after SIGTERM/SIGUSR1/SIGUSR2 (empower_rl.stopping);
-                   a :class:`~empower_rl.checkpoint.Checkpointer` knows what it saved when
+    collect            a batch [num_envs, T] from the collector's worker processes
+    rewards + update   intrinsic rewards and their mix, in this process (DESIGN.md, data flow),
+                       then the algorithm (algorithms/base.py): PPO trains the reward networks
+                       on the batch, then its epochs; a replay learner stores the batch and
+                       trains both on samples whose rewards it recomputes
+    evaluate           the deterministic policy, every ``evaluation.every_frames`` and at the end
+    log                extrinsic return and success (the headline), losses, frames/s, and where
+                       the batch's wall time went: perf/<phase>_s, perf/other_s (timing.py)
+    checkpoint         every ``checkpoint_every_frames`` and ``checkpoint_every_minutes``, at the
+                       end, and at the next batch after SIGTERM/SIGUSR1/SIGUSR2 (stopping.py),
+                       through a :class:`~empower_rl.checkpoint.Checkpointer` that knows what it
+                       saved when
 
-The pieces are built by empower_rl.build; the errors that end a run are in empower_rl.errors.
+The pieces come from empower_rl.build; the errors that end a run are in empower_rl.errors.
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     signals = StopSignals(on_force=force_exit)
     collector = evaluate = None
     metrics: dict[str, float] = {}
-    tic = mark = time.perf_counter()  # mark: where a batch's wall time (perf/batch_s) starts, the last one's end
+    tic = mark = time.perf_counter()  # mark: where a batch's wall time (perf/batch_s) starts
     with signals:  # through shutdown too: a second signal exits at once even if shutdown hangs
         try:
             collector = force_exit.collector = start_collector(cfg, env_cfg, algorithm, frames=frames)
