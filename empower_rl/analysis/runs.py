@@ -120,7 +120,7 @@ class RunError(Exception):
 @dataclass
 class TrainedRun:
     """A run as its last checkpoint left it: its config, the env config, reward pipeline and
-    algorithm that config builds (``train.build_pieces``) with the saved weights, and the
+    algorithm that config builds (``build.build_pieces``) with the saved weights, and the
     frames they trained on."""
 
     path: Path
@@ -143,7 +143,7 @@ def load_run(run_dir: Path, *, reward: bool = True) -> TrainedRun:
     :class:`RunError`, in one line."""
     from empower_rl import checkpoint
     from empower_rl.errors import ConfigError
-    from empower_rl.train import build_pieces
+    from empower_rl.build import build_pieces
 
     if not Path(run_dir).is_dir():
         raise RunError(f"{run_dir}: no such run directory")
