@@ -48,12 +48,12 @@ def info_spec(key: str, batch: tuple[int, ...] = (), device=None) -> Unbounded:
                      device=device)
 
 
-def check_task(task: str) -> None:
-    """Refuse, in one line, a task the batched backend does not step."""
+def check_task(task: str, *, name: str | None = None) -> None:
+    """Refuse, in one line, a task the batched backend does not step (``name``: its env's)."""
     if task not in BATCHED_TASKS:
         raise ValueError(
-            f"env.backend=batched: task {task!r} is not supported by the batched backend "
-            f"(it steps {', '.join(BATCHED_TASKS)}); use env.backend=gymnasium for it"
+            f"env.backend=batched: {f'{name} ({task})' if name else task} is not supported by the batched "
+            f"backend; use env.backend=gymnasium for it (it steps {', '.join(BATCHED_TASKS)})"
         )
 
 

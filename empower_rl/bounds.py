@@ -52,12 +52,12 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Sequence
 
 import torch
 import torch.nn.functional as F
 from torch import nn
 
+from empower_rl.constraints import Interval, Layers, NonNegativeInt, PositiveInt
 from empower_rl.moments import RunningMoments
 from empower_rl.nets import Activation, glu_mlp, zero_output_layer
 
@@ -191,11 +191,11 @@ class VLBBound(MIBound):
         y_dim: int,
         z_dim: int,
         *,
-        hidden: Sequence[int] = PAPER_VLB_HIDDEN,
-        glu_layers: int = PAPER_VLB_GLU_LAYERS,
-        glu_gates: int = PAPER_VLB_GLU_GATES,
+        hidden: Layers = PAPER_VLB_HIDDEN,
+        glu_layers: NonNegativeInt = PAPER_VLB_GLU_LAYERS,
+        glu_gates: PositiveInt = PAPER_VLB_GLU_GATES,
         activation: Activation = "relu",
-        log_std_bounds: tuple[float, float] = (-5.0, 2.0),
+        log_std_bounds: Interval = (-5.0, 2.0),
     ) -> None:
         super().__init__(x_dim, y_dim, z_dim)
         self.net = glu_mlp(
@@ -261,9 +261,9 @@ class _CriticBound(MIBound):
         y_dim: int,
         z_dim: int,
         *,
-        hidden: Sequence[int] = PAPER_T_HIDDEN,
-        glu_layers: int = 0,
-        glu_gates: int = 256,
+        hidden: Layers = PAPER_T_HIDDEN,
+        glu_layers: NonNegativeInt = 0,
+        glu_gates: PositiveInt = 256,
         activation: Activation = "relu",
         zero_init: bool = True,
         init_gain: float = 0.0,

@@ -7,15 +7,14 @@ is accepted; ``train.py`` prints it and exits with status 2.
 from __future__ import annotations
 
 import fnmatch
-import math
-from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
+from empower_rl.constraints import BOOL, NON_NEGATIVE_INT, POSITIVE, POSITIVE_INT, Rule, parameter_rules, rule_in
 from empower_rl.errors import ConfigError  # and from here: ``from empower_rl.config import ConfigError``
 
 
@@ -104,54 +103,15 @@ def check_group_choices(overrides: Iterable[str], conf_dir: Path = CONF_DIR) -> 
                     raise ConfigError(f"{group}={option}: no such {group}; choose one of {', '.join(options)}")
 
 
-@dataclass(frozen=True)
-class Rule:
-    """What a setting accepts: ``accepts(value)``, and the words an error uses for it."""
-
-    says: str
-    accepts: Callable[[Any], bool]
-
-    def or_null(self) -> Rule:
-        return Rule(f"{self.says} or null", lambda v: v is None or self.accepts(v))
-
-
-def _is_int(v: Any) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_number(v: Any) -> bool:  # finite: an inf or nan setting is never meant
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-POSITIVE_INT = Rule("a positive integer", lambda v: _is_int(v) and v > 0)
-NON_NEGATIVE_INT = Rule("an integer >= 0", lambda v: _is_int(v) and v >= 0)
-POSITIVE = Rule("a number > 0", lambda v: _is_number(v) and v > 0)
-NON_NEGATIVE = Rule("a number >= 0", lambda v: _is_number(v) and v >= 0)
-NUMBER = Rule("a finite number", _is_number)
-BOOL = Rule("true or false", lambda v: isinstance(v, bool))
-DISCOUNT = Rule("a number in (0, 1]", lambda v: _is_number(v) and 0 < v <= 1)
-FRACTION = Rule("a number in [0, 1]", lambda v: _is_number(v) and 0 <= v <= 1)
-OPEN_FRACTION = Rule("a number in (0, 1)", lambda v: _is_number(v) and 0 < v < 1)
-LAYERS = Rule("a list of positive integers (hidden units per layer)",
-              lambda v: isinstance(v, list) and all(_is_int(x) and x > 0 for x in v))
-INTERVAL = Rule("a pair [low, high] with low < high",
-                lambda v: isinstance(v, list) and len(v) == 2 and all(map(_is_number, v)) and v[0] < v[1])
-ENTROPY = Rule("auto or a finite number", lambda v: v == "auto" or _is_number(v))
-
-
-def one_of(*choices: str) -> Rule:
-    return Rule(f"one of {', '.join(choices)}", lambda v: v in choices)
-
-# The value rules, by dotted key (fnmatch: ``*`` spans dots); the first pattern that matches
-# a key decides. Keyed on the setting's name, not its group, so a new algorithm or reward
-# with an ``lr`` or a ``gamma`` is checked without a line here; tests/test_bad_config.py
-# fails on a numeric setting in conf/ that no pattern matches.
+# The value rules of the settings outside any ``_target_`` node, by dotted key (fnmatch: ``*``
+# spans dots; the first pattern that matches a key decides). A ``_target_``'s settings are
+# checked by the hints of its parameters (empower_rl.constraints); tests/test_bad_config.py
+# fails on a numeric setting in conf/ that neither declares a rule for.
 RULES: tuple[tuple[str, Rule], ...] = (
     ("collector.stagger", BOOL),
     ("collector.*", POSITIVE_INT),
     ("env.num_envs", POSITIVE_INT),
     ("env.max_episode_steps", POSITIVE_INT),
-    ("env.backend", one_of("gymnasium", "batched")),  # envs.BACKENDS
     ("env.threads", POSITIVE_INT),
     ("seed", NON_NEGATIVE_INT),
     ("checkpoint_every_frames", POSITIVE_INT.or_null()),
@@ -159,56 +119,6 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("evaluation.every_frames", POSITIVE_INT.or_null()),
     ("evaluation.episodes", POSITIVE_INT),
     ("evaluation.video", BOOL),
-    ("reward.*.minibatch_size", POSITIVE_INT.or_null()),  # null: the whole batch at once
-    ("*.lr", POSITIVE),
-    ("*_lr", POSITIVE),
-    ("*.gamma", DISCOUNT),
-    ("*.lmbda", FRACTION),
-    ("*.clip_epsilon", OPEN_FRACTION),
-    ("*.tau", DISCOUNT),
-    ("*.polyak", FRACTION),
-    ("*.random_eps", FRACTION),
-    ("*.hidden", LAYERS),
-    ("*.log_std_bounds", INTERVAL),
-    ("*.target_entropy", ENTROPY),
-    ("*.clip_return", POSITIVE.or_null()),  # null: unclipped
-    ("*.policy_head_gain", NON_NEGATIVE.or_null()),  # null: PyTorch's default init
-    ("*.threshold", NUMBER),
-    ("*.weights.*", NON_NEGATIVE),
-    ("*.glu_layers", NON_NEGATIVE_INT),
-    ("*.warmup_frames", NON_NEGATIVE_INT),
-    ("*.replay_k", NON_NEGATIVE_INT),
-    ("*.replay_frames", NON_NEGATIVE_INT),
-    ("*.batch_size", POSITIVE_INT),
-    ("*.minibatch_size", POSITIVE_INT),
-    ("*.buffer_size", POSITIVE_INT),
-    ("*.epochs", POSITIVE_INT),
-    ("*_every", POSITIVE_INT),
-    ("*.members", POSITIVE_INT),
-    ("*.skills", Rule("an integer >= 2 (DIAYN's skills)", lambda v: _is_int(v) and v >= 2)),
-    ("*.features", POSITIVE_INT),
-    ("*.negatives", POSITIVE_INT),
-    ("*.glu_gates", POSITIVE_INT),
-    ("*.updates_per_frame", POSITIVE),
-    ("*.max_grad_norm", POSITIVE),
-    ("*.alpha_init", POSITIVE),
-    ("*.scale_init", POSITIVE),
-    ("*.clip_obs", POSITIVE),
-    ("*.slope", POSITIVE),
-    ("reward.adaptive.average", one_of("step", "batch")),  # rewards/mix.py AVERAGES
-    ("reward.adaptive.calibrate", Rule("a number of batches >= 2", lambda v: _is_int(v) and v >= 2).or_null()),
-    ("reward.adaptive.factor", POSITIVE),
-    ("*.norm_window", Rule("a number of values >= 2", lambda v: _is_int(v) and v >= 2).or_null()),
-    ("*.norm_center", BOOL),
-    ("*.object_change", BOOL),
-    ("*_coeff", NON_NEGATIVE),
-    ("*.beta", NON_NEGATIVE),
-    ("*.action_l2", NON_NEGATIVE),
-    ("*.noise_eps", NON_NEGATIVE),
-    ("*zero_init", BOOL),
-    ("*.centered", BOOL),
-    ("*.obs_norm", BOOL),
-    ("*.normalize", BOOL),
     ("progress", BOOL),
     ("checkpoint_replay", BOOL),
 )
@@ -264,11 +174,20 @@ def check_values(cfg: DictConfig) -> None:
     for key, value in settings(cfg):
         rule = rule_for(key)
         if rule is not None and not rule.accepts(value):
-            raise ConfigError(f"{key}={_show(value)}: must be {rule.says}")
+            raise ConfigError(rule.refusal(key, value))
 
 
-def _show(value: Any) -> str:
-    return "null" if value is None else str(value).lower() if isinstance(value, bool) else str(value)
+def setting_rule(cfg: DictConfig, key: str) -> Rule | None:
+    """The rule of the dotted ``key`` of ``cfg``: its parameter's, in the deepest ``_target_``
+    node that holds it (:func:`empower_rl.constraints.parameter_rules`), else its
+    :data:`RULES` pattern's; None where neither declares one."""
+    from hydra.utils import get_object
+
+    inside = [p for p, _ in target_nodes(cfg) if key.startswith(f"{p}.")]
+    if not inside:
+        return rule_for(key)
+    path = max(inside, key=len)
+    return rule_in(parameter_rules(get_object(OmegaConf.select(cfg, path)._target_)), key[len(path) + 1:])
 
 
 def check_top_level(cfg: DictConfig, conf_dir: Path = CONF_DIR) -> None:
@@ -401,16 +320,14 @@ LOGGER_BACKENDS = ("wandb", "tensorboard")  # what RunLogger writes besides CSV
 
 
 def check_backend(cfg: DictConfig) -> None:
-    """``env.backend=batched`` for a task it does not step: one line naming the fallback;
-    ``collector.stagger`` on a backend without it."""
-    if OmegaConf.select(cfg, "collector.stagger") and cfg.env.get("backend") != "batched":
-        raise ConfigError(f"collector.stagger=true: needs env.backend=batched (env.backend={cfg.env.get('backend')})")
-    if cfg.env.get("backend") == "batched":
-        from empower_rl.batched import BATCHED_TASKS
+    """``env.backend`` names a backend that steps the task (``collector.stagger`` one with
+    staggered clocks): :func:`empower_rl.envs.check_backend`'s line."""
+    from empower_rl.envs import check_backend as refuse
 
-        if cfg.env.task not in BATCHED_TASKS:
-            raise ConfigError(f"env.backend=batched: {cfg.env.name} ({cfg.env.task}) is not supported by the "
-                              f"batched backend; use env.backend=gymnasium for it")
+    try:
+        refuse(cfg.env, stagger=bool(OmegaConf.select(cfg, "collector.stagger")))
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
 
 
 def check_env_transforms(cfg: DictConfig) -> None:
@@ -451,8 +368,9 @@ def target_nodes(cfg: DictConfig | ListConfig, prefix: str = "") -> Iterator[tup
 
 
 def check_settings(cfg: DictConfig, path: str) -> None:
-    """Every key of the node at ``path`` must be a keyword its ``_target_`` accepts, and a
-    keyword typed ``Literal[...]`` one of its choices. The command line cannot add a key
+    """Every key of the node at ``path`` must be a keyword its ``_target_`` accepts, holding a
+    value that the keyword's hint accepts (:func:`empower_rl.constraints.parameter_rules`:
+    ``Annotated`` rules, ``Literal`` choices, ``bool``). The command line cannot add a key
     (Hydra's struct mode refuses it), but an experiment file can: e.g. ``experiment=smoke``
     sets PPO's ``epochs``, which ``algorithm=sac`` does not have."""
     import inspect
@@ -475,31 +393,15 @@ def check_settings(cfg: DictConfig, path: str) -> None:
             + ", ".join(k for k in keys if k in accepted)
             + (f" (experiment={experiment} is selected)" if experiment else "")
         )
-    for key, choices in _literal_choices(target).items():
-        if key in node and not OmegaConf.is_interpolation(node, key) and node[key] not in choices:
-            raise ConfigError(f"{path}.{key}={_show(node[key])}: choose one of "
-                              + ", ".join(_show(c) for c in choices))
-
-
-def _literal_choices(target: Any) -> dict[str, tuple]:
-    """The keywords of ``target`` typed ``Literal[...]`` (or ``Literal[...] | None``), with
-    their choices; {} where the hints do not resolve."""
-    import inspect
-    import types
-    import typing
-
-    try:
-        hints = typing.get_type_hints(target.__init__ if inspect.isclass(target) else target)
-    except Exception:  # a hint naming a TYPE_CHECKING-only import: nothing to read
-        return {}
-    choices = {}
-    for key, hint in hints.items():
-        members = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else (hint,)
-        if not any(typing.get_origin(m) is typing.Literal for m in members):
+    rules = parameter_rules(target)
+    inner = [p for p, _ in target_nodes(node)]  # nodes of their own _target_, checked by it
+    for key, value in settings(node, f"{path}."):
+        key = key[len(path) + 1:]
+        if any(key == p or key.startswith(f"{p}.") for p in inner):
             continue
-        if all(typing.get_origin(m) is typing.Literal or m is type(None) for m in members):
-            choices[key] = tuple(c for m in members for c in (typing.get_args(m) or (None,)))
-    return choices
+        rule = rule_in(rules, key)
+        if rule is not None and not rule.accepts(value):
+            raise ConfigError(rule.refusal(f"{path}.{key}", value))
 
 
 def hydra_choices() -> dict[str, str]:

@@ -43,13 +43,10 @@ def make_task(task: str, *, info_keys: Sequence[str] = (), kwargs: Mapping[str, 
     return env
 
 
-#: what ``env.backend`` accepts: the gymnasium classes in a SyncVectorEnv, or N MjData of one
-#: MjModel behind one EnvBase (empower_rl.batched)
-BACKENDS = ("gymnasium", "batched")
-
-
-def _gymnasium_env(env_cfg: Mapping[str, Any], num_envs: int, info_keys: list[str], device) -> GymWrapper:
-    """``num_envs`` gymnasium envs of the task in one ``SyncVectorEnv``, wrapped once."""
+def _gymnasium_env(env_cfg: Mapping[str, Any], num_envs: int, info_keys: list[str], device,
+                   stagger: bool = False) -> GymWrapper:
+    """``num_envs`` gymnasium envs of the task in one ``SyncVectorEnv``, wrapped once
+    (``stagger``: never, :func:`check_backend` refuses it)."""
     # One gymnasium SyncVectorEnv wrapped once: a single TensorDict per step for all envs,
     # ~25% more frames/s than a SerialEnv of GymEnvs here. Autoreset is DISABLED, the mode
     # TorchRL prefers: it resets the finished sub-envs itself, keeping "next" the true
@@ -66,6 +63,34 @@ def _gymnasium_env(env_cfg: Mapping[str, Any], num_envs: int, info_keys: list[st
         )
         base.set_info_dict_reader(default_info_dict_reader(info_keys, spec=spec))
     return base
+
+
+def _batched_env(env_cfg: Mapping[str, Any], num_envs: int, info_keys: list[str], device,
+                 stagger: bool = False) -> EnvBase:
+    """``num_envs`` MjData of the task's one MjModel behind one ``EnvBase`` (empower_rl.batched)."""
+    from empower_rl.batched import BatchedEnv
+
+    return BatchedEnv(env_cfg["task"], num_envs, kwargs=env_cfg.get("kwargs") or {},
+                      max_episode_steps=env_cfg.get("max_episode_steps"), info_keys=info_keys,
+                      threads=env_cfg.get("threads", 1), stagger=stagger, device=device)
+
+
+#: what ``env.backend`` accepts, and the function that builds each
+BACKENDS = {"gymnasium": _gymnasium_env, "batched": _batched_env}
+
+
+def check_backend(env_cfg: Mapping[str, Any], *, stagger: bool = False) -> None:
+    """A one-line ``ValueError`` for an ``env.backend`` that does not exist, ``stagger`` on a
+    backend without it, or a task that the batched backend does not step."""
+    backend = env_cfg.get("backend", "gymnasium")
+    if backend not in BACKENDS:
+        raise ValueError(f"env.backend={backend}: choose one of {', '.join(BACKENDS)}")
+    if stagger and backend != "batched":
+        raise ValueError(f"collector.stagger=true: needs env.backend=batched (env.backend={backend})")
+    if backend == "batched":
+        from empower_rl.batched import check_task
+
+        check_task(env_cfg["task"], name=env_cfg.get("name"))
 
 
 def make_env(
@@ -91,20 +116,9 @@ def make_env(
         torch.manual_seed(seed)
     import envs  # noqa: F401  (registers the suite in this process, workers included)
 
-    info_keys = list(env_cfg.get("info_keys", ()))
-    backend = env_cfg.get("backend", "gymnasium")
-    if backend == "batched":
-        from empower_rl.batched import BatchedEnv
-
-        base = BatchedEnv(env_cfg["task"], num_envs, kwargs=env_cfg.get("kwargs") or {},
-                               max_episode_steps=env_cfg.get("max_episode_steps"), info_keys=info_keys,
-                               threads=env_cfg.get("threads", 1), stagger=stagger, device=device)
-    elif stagger:
-        raise ValueError(f"collector.stagger=true: needs env.backend=batched (env.backend={backend})")
-    elif backend == "gymnasium":
-        base = _gymnasium_env(env_cfg, num_envs, info_keys, device)
-    else:
-        raise ValueError(f"env.backend={backend!r}: choose one of {', '.join(BACKENDS)}")
+    check_backend(env_cfg, stagger=stagger)
+    build = BACKENDS[env_cfg.get("backend", "gymnasium")]
+    base = build(env_cfg, num_envs, list(env_cfg.get("info_keys", ())), device, stagger)
     # FiniteSteps first: a NaN from the simulator stops the run at the step it appears (guards.py)
     env = TransformedEnv(base, Compose(FiniteSteps(env_cfg["task"]), DoubleToFloat(), StepCounter(), RewardSum()))
     for node in env_cfg.get("transforms") or ():  # env.transforms: the config's own, in order

@@ -35,10 +35,13 @@ from torch import nn
 from torchrl.data import Composite, TensorSpec
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
 
+from empower_rl.constraints import check_arguments
 from empower_rl.errors import ConfigError
 from empower_rl.moments import RunningMoments
 
 Activation = Literal["relu", "elu", "tanh", "silu"]
+#: the policy's TanhNormal scale: a second head of the state (state) or one log-std per action dim (param)
+Scale = Literal["state", "param"]
 
 _ACTIVATIONS: dict[str, type[nn.Module]] = {
     "relu": nn.ReLU,
@@ -193,7 +196,7 @@ def tanh_normal_actor(
     action_spec: TensorSpec,
     hidden: Sequence[int],
     activation: type[nn.Module] = nn.Tanh,
-    scale: Literal["state", "param"] = "state",
+    scale: Scale = "state",
     scale_init: float = 1.0,
     head_gain: float | None = None,
     first: Sequence[TensorDictModuleBase] = (),
@@ -211,8 +214,7 @@ def tanh_normal_actor(
     """
     from empower_rl.envs import action_bounds  # envs imports the task suite: only when building
 
-    if scale not in ("state", "param"):
-        raise ValueError(f"algorithm.scale={scale!r}: choose one of state, param")
+    check_arguments(tanh_normal_actor, scale=scale)
     n_act = action_spec.shape[-1]
     net = MLP(in_features=n_in, out_features=2 * n_act if scale == "state" else n_act,
               num_cells=list(hidden), activation_class=activation)

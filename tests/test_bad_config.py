@@ -18,7 +18,7 @@ from omegaconf import OmegaConf
 
 from empower_rl import checkpoint
 from empower_rl.app import refuse_bad_input
-from empower_rl.config import ConfigError, group_options, preflight, rule_for, settings, validate
+from empower_rl.config import ConfigError, group_options, preflight, setting_rule, settings, validate
 
 from .conftest import CONF, ROOT, refused
 
@@ -36,13 +36,15 @@ TABLE = [
     (["logger=mlflow"], "logger=mlflow: no such logger; choose one of"),
     (["collector=fast"], "collector=fast: no such collector; choose one of"),
     (["experiment=figure9"], "experiment=figure9: no such experiment; choose one of"),
-    (["reward.adaptive.average=env"], "reward.adaptive.average=env: must be one of step, batch"),
-    (["env.backend=foo"], "env.backend=foo: must be one of gymnasium, batched"),
+    (["reward.adaptive.average=env"], "reward.adaptive.average=env: choose one of step, batch"),
+    (["env.backend=foo"], "env.backend=foo: choose one of gymnasium, batched"),
     (["env=fetch_pick_place", "env.task=FetchPickAndPlace-v4", "env.backend=batched"],
      "env.backend=batched: fetch_pick_place (FetchPickAndPlace-v4) is not supported by the batched backend; use env.backend=gymnasium"),
     (["env.threads=0"], "env.threads=0: must be a positive integer"),
     (["reward=diayn", "reward.components.diayn.skills=1"],
-     "reward.components.diayn.skills=1: must be an integer >= 2 (DIAYN's skills)"),
+     "reward.components.diayn.skills=1: must be a number of skills >= 2"),
+    (["reward=disagreement", "reward.components.disagreement.members=1"],
+     "reward.components.disagreement.members=1: must be a number of members >= 2"),
     # unknown settings
     (["algorithm.lrr=1e-3"], "algorithm.lrr: no such setting; algorithm accepts hidden, lr,"),
     (["+algorithm.lrr=1e-3"], "algorithm.lrr: not a setting of algorithm=ppo, which accepts"),
@@ -79,6 +81,34 @@ TABLE = [
     (["algorithm.clip_epsilon=0"], "algorithm.clip_epsilon=0: must be a number in (0, 1)"),
     ([SAC, "algorithm.tau=2"], "algorithm.tau=2: must be a number in (0, 1]"),
     (["reward.beta=-0.01"], "reward.beta=-0.01: must be a number >= 0"),
+    # the rest of the rules on the constructors' parameters (empower_rl.constraints), one row each
+    ([*HER, "algorithm.polyak=1.5"], "algorithm.polyak=1.5: must be a number in [0, 1]"),
+    ([*HER, "algorithm.random_eps=-0.1"], "algorithm.random_eps=-0.1: must be a number in [0, 1]"),
+    ([*HER, "algorithm.replay_k=-1"], "algorithm.replay_k=-1: must be an integer >= 0"),
+    ([*HER, "algorithm.noise_eps=-1"], "algorithm.noise_eps=-1: must be a number >= 0"),
+    ([*HER, "algorithm.clip_obs=0"], "algorithm.clip_obs=0: must be a number > 0"),
+    ([*HER, "algorithm.clip_return=0"], "algorithm.clip_return=0: must be a number > 0 or null"),
+    ([*HER, "algorithm.target_update_every=0"], "algorithm.target_update_every=0: must be a positive integer"),
+    ([SAC, "algorithm.buffer_size=0"], "algorithm.buffer_size=0: must be a positive integer"),
+    ([SAC, "algorithm.warmup_frames=-1"], "algorithm.warmup_frames=-1: must be an integer >= 0"),
+    ([SAC, "algorithm.updates_per_frame=0"], "algorithm.updates_per_frame=0: must be a number > 0"),
+    ([SAC, "algorithm.target_entropy=high"], "algorithm.target_entropy=high: must be auto or a finite number"),
+    (["algorithm.entropy_coeff=-1"], "algorithm.entropy_coeff=-1: must be a number >= 0"),
+    (["algorithm.max_grad_norm=0"], "algorithm.max_grad_norm=0: must be a number > 0"),
+    (["algorithm.policy_head_gain=-1"], "algorithm.policy_head_gain=-1: must be a number >= 0 or null"),
+    (["algorithm.obs_norm=1"], "algorithm.obs_norm=1: must be true or false"),
+    (["bound.glu_layers=-1"], "bound.glu_layers=-1: must be an integer >= 0"),
+    (["bound.glu_gates=0"], "bound.glu_gates=0: must be a positive integer"),
+    (["bound=vlb", "bound.log_std_bounds=[2,-5]"], "bound.log_std_bounds=[2, -5]: must be a pair [low, high] with low < high"),
+    (["reward=empowerment_diayn", "reward.weights.diayn=-1"], "reward.weights.diayn=-1: must be a number >= 0"),
+    (["reward.norm_window=1"], "reward.norm_window=1: must be a number of values >= 2 or null"),
+    (["reward.adaptive.threshold=inf"], "reward.adaptive.threshold=inf: must be a finite number"),
+    (["reward.adaptive.slope=0"], "reward.adaptive.slope=0: must be a number > 0"),
+    (["reward.adaptive.calibrate=1"], "reward.adaptive.calibrate=1: must be a number of batches >= 2 or null"),
+    (["reward.components.empowerment.negatives=0"], "reward.components.empowerment.negatives=0: must be a positive integer"),
+    (["reward.components.empowerment.minibatch_size=0"],
+     "reward.components.empowerment.minibatch_size=0: must be a positive integer or null"),
+    (["reward=rnd", "reward.components.rnd.features=0"], "reward.components.rnd.features=0: must be a positive integer"),
     # the collector's arithmetic
     (["collector.frames_per_batch=3001"], "collector.frames_per_batch=3001: must be a multiple of collector.num_envs=60"),
     (["collector.num_envs=5"], "collector.num_envs=5: must be divisible by collector.num_workers=2"),
@@ -156,7 +186,7 @@ def shipped_configs() -> list[list[str]]:
 
 def test_shipped_configs_pass_and_every_numeric_setting_has_a_rule(saved):
     """The refusals refuse nothing the project ships; and a new numeric knob in conf/ gets a
-    rule in config.RULES (or this test names it), so its values are checked too."""
+    rule, on its parameter or in config.RULES (or this test names it), so its values are checked too."""
     unruled = set()
     with initialize_config_dir(str(CONF), version_base="1.3"):
         for overrides in shipped_configs():
@@ -165,11 +195,12 @@ def test_shipped_configs_pass_and_every_numeric_setting_has_a_rule(saved):
             for key, value in settings(cfg):
                 numeric = isinstance(value, (int, float)) or (
                     isinstance(value, list) and value and all(isinstance(v, (int, float)) for v in value))
-                if numeric and rule_for(key) is None:
+                if numeric and setting_rule(cfg, key) is None:
                     unruled.add(key)
         validate(compose("config", overrides=[f"resume={saved}"], return_hydra_config=True))  # same kind
         validate(compose("config", overrides=["resume=auto"], return_hydra_config=True))  # not a path
-    assert not unruled, f"settings without a value rule in config.RULES: {sorted(unruled)}"
+    assert not unruled, ("settings without a value rule (a hint on its _target_'s parameter, "
+                         f"empower_rl.constraints, or config.RULES): {sorted(unruled)}")
 
 
 def test_docs_list_every_value_rule():

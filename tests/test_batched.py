@@ -137,7 +137,7 @@ def test_scripted_lift_earns_reward_on_the_batched_backend(task):
 
 
 def test_batched_backend_refuses_bad_input():
-    with pytest.raises(ValueError, match=r"env.backend='foo': choose one of gymnasium, batched"):
+    with pytest.raises(ValueError, match=r"env.backend=foo: choose one of gymnasium, batched"):
         make_env(dict(task="EmpowerRL/FetchBox-v0", backend="foo"), num_envs=1)
     with pytest.raises(ValueError, match=r"FetchReach-v4.*not supported by the batched backend.*env.backend=gymnasium"):
         make_env(dict(task="FetchReach-v4", backend="batched"), num_envs=1)

@@ -43,7 +43,7 @@ def test_the_primer_draws_one_skill_per_episode_and_keeps_it():
         assert torch.equal(r["next", SKILL], r[SKILL])  # carried to "next"
     finally:
         env.close()
-    with pytest.raises(ValueError, match=r"skills=1: DIAYN needs an integer number of skills >= 2"):
+    with pytest.raises(ValueError, match=r"^skills=1: must be a number of skills >= 2$"):
         skill_primer(1)
 
 

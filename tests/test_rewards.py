@@ -156,8 +156,15 @@ def test_adaptive_weight_averaged_over_the_batch_is_one_phase_for_every_step():
     flat = TensorDict({"next": {"reward": torch.zeros(4, 1),  # a replay sample: both averages agree
                                 "intrinsic": {"icm": icm.reshape(4), "empowerment": torch.ones(4)}}}, [4])
     torch.testing.assert_close(mix(flat)["next", "intrinsic", "w_icm"], expected.expand(4))
-    with pytest.raises(ValueError, match="reward.adaptive.average=env: choose one of step, batch"):
+    with pytest.raises(ValueError, match="^adaptive.average=env: choose one of step, batch$"):
         RewardMix(("icm", "empowerment"), adaptive={"icm": "icm", "empowerment": "empowerment", "average": "env"})
+
+
+def test_a_constructor_refuses_what_its_parameter_hints_refuse():
+    """The rule the preflight reads off a parameter's hint is the one a direct call meets."""
+    spec = Composite(object_state=Unbounded((5,)))
+    with pytest.raises(ValueError, match="^members=1: must be a number of members >= 2$"):
+        DisagreementReward(observation_spec=spec, action_spec=Unbounded((2,)), members=1)
 
 
 def synthetic(n=512, moves=True, seed=0):

@@ -32,6 +32,7 @@ from torchrl.objectives import DDPGLoss, SoftUpdate
 from torchrl.objectives.value import TD0Estimator
 
 from empower_rl.algorithms.replay import FilledRows, ReplayLearner, RewardTrain, check_whole_episodes, storable
+from empower_rl.constraints import Discount, Fraction, Layers, NonNegative, NonNegativeInt, Positive, PositiveInt
 from empower_rl.errors import ConfigError
 from empower_rl.envs import action_bounds
 from empower_rl.nets import ActionBox, InputNorm, in_features
@@ -161,22 +162,22 @@ class DDPGHER(ReplayLearner):
         policy_keys: Sequence[str] = ("observation", GOAL),
         reward=None,
         env: Mapping[str, Any] | None = None,
-        hidden: Sequence[int] = (256, 256, 256),
-        lr: float = 1e-3,
-        gamma: float = 0.98,
-        polyak: float = 0.95,
-        batch_size: int = 256,
-        buffer_size: int = 1_000_000,
-        replay_k: int = 4,
-        action_l2: float = 1.0,
-        noise_eps: float = 0.2,
-        random_eps: float = 0.3,
-        clip_obs: float = 5.0,
-        clip_return: float | None = 50.0,
-        updates_per_frame: float = 0.4,
-        target_update_every: int = 40,
-        warmup_frames: int = 0,
-        reward_update_every: int = 1,
+        hidden: Layers = (256, 256, 256),
+        lr: Positive = 1e-3,
+        gamma: Discount = 0.98,
+        polyak: Fraction = 0.95,
+        batch_size: PositiveInt = 256,
+        buffer_size: PositiveInt = 1_000_000,
+        replay_k: NonNegativeInt = 4,
+        action_l2: NonNegative = 1.0,
+        noise_eps: NonNegative = 0.2,
+        random_eps: Fraction = 0.3,
+        clip_obs: Positive = 5.0,
+        clip_return: Positive | None = 50.0,
+        updates_per_frame: Positive = 0.4,
+        target_update_every: PositiveInt = 40,
+        warmup_frames: NonNegativeInt = 0,
+        reward_update_every: PositiveInt = 1,
         reward_train: RewardTrain = "sample",
         device: str | torch.device = "cpu",
     ) -> None:

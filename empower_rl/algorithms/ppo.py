@@ -9,7 +9,7 @@ Policy and value networks are MLPs with (128, 64, 32) hidden units; gamma 0.99, 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any, Literal
+from typing import Any
 
 import torch
 from tensordict import TensorDictBase
@@ -21,7 +21,8 @@ from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
 from empower_rl.algorithms.base import Algorithm
-from empower_rl.nets import InputNorm, in_features, tanh_normal_actor
+from empower_rl.constraints import Discount, Fraction, Layers, NonNegative, OpenFraction, Positive, PositiveInt
+from empower_rl.nets import InputNorm, Scale, in_features, tanh_normal_actor
 from empower_rl.timing import Timer
 
 
@@ -81,20 +82,20 @@ class PPO(Algorithm):
         policy_keys: Sequence[str] = ("observation",),
         reward=None,
         env: Mapping[str, Any] | None = None,
-        hidden: Sequence[int] = (128, 64, 32),
-        lr: float = 2e-4,
-        gamma: float = 0.99,
-        lmbda: float = 0.95,
-        clip_epsilon: float = 0.2,
-        epochs: int = 10,
-        minibatch_size: int = 1000,
-        entropy_coeff: float = 1e-3,
-        critic_coeff: float = 0.5,
-        max_grad_norm: float = 1.0,
-        scale: Literal["state", "param"] = "state",
-        scale_init: float = 1.0,
+        hidden: Layers = (128, 64, 32),
+        lr: Positive = 2e-4,
+        gamma: Discount = 0.99,
+        lmbda: Fraction = 0.95,
+        clip_epsilon: OpenFraction = 0.2,
+        epochs: PositiveInt = 10,
+        minibatch_size: PositiveInt = 1000,
+        entropy_coeff: NonNegative = 1e-3,
+        critic_coeff: NonNegative = 0.5,
+        max_grad_norm: Positive = 1.0,
+        scale: Scale = "state",
+        scale_init: Positive = 1.0,
         obs_norm: bool = False,
-        policy_head_gain: float | None = None,
+        policy_head_gain: NonNegative | None = None,
         device: str | torch.device = "cpu",
     ) -> None:
         super().__init__(reward=reward, env=env)

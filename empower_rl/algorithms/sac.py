@@ -10,7 +10,7 @@ training on the samples are :class:`empower_rl.algorithms.replay.ReplayLearner`'
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Annotated, Any
 
 import torch
 from tensordict import TensorDictBase
@@ -20,7 +20,11 @@ from torchrl.modules import MLP, ValueOperator
 from torchrl.objectives import SACLoss, SoftUpdate
 
 from empower_rl.algorithms.replay import FilledRows, ReplayLearner, RewardTrain
+from empower_rl.constraints import NUMBER, Discount, Layers, NonNegativeInt, Positive, PositiveInt, Rule
 from empower_rl.nets import in_features, tanh_normal_actor
+
+#: the entropy the temperature steers towards: a number, or auto (-dim(action))
+TargetEntropy = Annotated[float | str, Rule("auto or a finite number", lambda v: v == "auto" or NUMBER.accepts(v))]
 
 # metric name -> SACLoss output key
 _LOGGED = {"loss/actor": "loss_actor", "loss/qvalue": "loss_qvalue", "loss/alpha": "loss_alpha",
@@ -60,17 +64,17 @@ class SAC(ReplayLearner):
         policy_keys: Sequence[str] = ("observation",),
         reward=None,
         env: Mapping[str, Any] | None = None,
-        hidden: Sequence[int] = (256, 256),
-        lr: float = 3e-4,
-        gamma: float = 0.99,
-        tau: float = 0.005,
-        alpha_init: float = 1.0,
-        target_entropy: float | str = "auto",
-        batch_size: int = 256,
-        buffer_size: int = 1_000_000,
-        updates_per_frame: float = 0.25,
-        warmup_frames: int = 10_000,
-        reward_update_every: int = 1,
+        hidden: Layers = (256, 256),
+        lr: Positive = 3e-4,
+        gamma: Discount = 0.99,
+        tau: Discount = 0.005,
+        alpha_init: Positive = 1.0,
+        target_entropy: TargetEntropy = "auto",
+        batch_size: PositiveInt = 256,
+        buffer_size: PositiveInt = 1_000_000,
+        updates_per_frame: Positive = 0.25,
+        warmup_frames: NonNegativeInt = 10_000,
+        reward_update_every: PositiveInt = 1,
         reward_train: RewardTrain = "sample",
         device: str | torch.device = "cpu",
     ) -> None:

@@ -14,8 +14,9 @@ from tensordict import TensorDictBase
 from torchrl.data import Composite
 from torchrl.envs import Compose
 
+from empower_rl.constraints import NonNegative
 from empower_rl.rewards.base import IntrinsicReward, MissingKeyError, RewardError
-from empower_rl.rewards.mix import RewardMix
+from empower_rl.rewards.mix import Adaptive, NormWindow, RewardMix
 
 __all__ = ["IntrinsicReward", "MissingKeyError", "RewardError", "RewardMix", "RewardModule", "make_reward"]
 
@@ -62,12 +63,12 @@ def make_reward(
     observation_spec: Composite,
     action_spec,
     components: Mapping[str, Callable[..., IntrinsicReward]] | None = None,
-    beta: float = 0.01,
-    weights: Mapping[str, float] | None = None,
+    beta: NonNegative = 0.01,
+    weights: Mapping[str, NonNegative] | None = None,
     normalize: bool = True,
     norm_center: bool = False,
-    norm_window: int | None = None,
-    adaptive: Mapping[str, float | str] | None = None,
+    norm_window: NormWindow | None = None,
+    adaptive: Adaptive | None = None,
 ) -> RewardModule:
     """Build the reward pipeline; ``components`` maps a name to a partial of its class."""
     built = [

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Annotated, Any
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -26,10 +26,13 @@ from torchrl.data import Composite, OneHot, TensorSpec
 from torchrl.envs import TensorDictPrimer
 from torchrl.modules import MLP
 
+from empower_rl.constraints import AtLeast, Layers, Positive, PositiveInt, check_arguments
 from empower_rl.rewards.base import IntrinsicReward, MissingKeyError, require_key
 
 SKILL = "skill"
 PRIMER = "empower_rl.rewards.diayn.skill_primer"
+#: K, the number of skills: a discriminator needs two to tell apart
+Skills = Annotated[int, AtLeast(2, "skills")]
 
 
 class _FixedSkills:
@@ -46,12 +49,11 @@ class _FixedSkills:
         return nn.functional.one_hot(index, self.skills).bool()
 
 
-def skill_primer(skills: int = 5, fixed: int | Sequence[int] | None = None) -> TensorDictPrimer:
+def skill_primer(skills: Skills = 5, fixed: int | Sequence[int] | None = None) -> TensorDictPrimer:
     """The env transform that draws a skill z ~ Uniform{0..K-1} at each reset of an env and
     keeps it (one-hot ``skill``, bool) through the episode; with ``fixed``, env i always runs
     skill ``fixed[i % len(fixed)]`` instead (one int: every env), for evaluation."""
-    if not isinstance(skills, int) or isinstance(skills, bool) or skills < 2:
-        raise ValueError(f"skills={skills!r}: DIAYN needs an integer number of skills >= 2")
+    check_arguments(skill_primer, skills=skills)
     spec = {SKILL: OneHot(skills, dtype=torch.bool)}
     if fixed is None:
         return TensorDictPrimer(spec, random=True, expand_specs=True)
@@ -118,12 +120,12 @@ class DIAYNReward(IntrinsicReward):
         *,
         observation_spec: Composite,
         action_spec: TensorSpec | None = None,
-        skills: int | None = None,
+        skills: Skills | None = None,
         input_keys: Sequence[str] = ("observation",),
-        hidden: Sequence[int] = (256, 256),
-        lr: float = 3e-4,
-        epochs: int = 1,
-        minibatch_size: int | None = None,
+        hidden: Layers = (256, 256),
+        lr: Positive = 3e-4,
+        epochs: PositiveInt = 1,
+        minibatch_size: PositiveInt | None = None,
         name: str | None = None,
     ) -> None:
         super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size)

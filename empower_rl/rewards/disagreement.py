@@ -6,13 +6,14 @@ losses; the reward is the variance of their predictions.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from typing import Annotated
 
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torch import nn
 from torchrl.data import Composite, TensorSpec
 
+from empower_rl.constraints import AtLeast, Layers, Positive, PositiveInt, check_arguments
 from empower_rl.rewards.base import IntrinsicReward, require_key
 from empower_rl.rewards.icm import OBJECT_STATE, ForwardModel, transition
 
@@ -33,16 +34,15 @@ class DisagreementReward(IntrinsicReward):
         *,
         observation_spec: Composite,
         action_spec: TensorSpec,
-        members: int = 5,
-        hidden: Sequence[int] = (256,),
-        lr: float = 1e-3,
-        epochs: int = 1,
-        minibatch_size: int | None = None,
+        members: Annotated[int, AtLeast(2, "members")] = 5,  # a variance needs two
+        hidden: Layers = (256,),
+        lr: Positive = 1e-3,
+        epochs: PositiveInt = 1,
+        minibatch_size: PositiveInt | None = None,
         name: str | None = None,
     ) -> None:
         super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size)
-        if members < 2:
-            raise ValueError(f"reward.components.disagreement.members={members}: needs at least 2")
+        check_arguments(DisagreementReward, members=members)
         state_dim = require_key(observation_spec, OBJECT_STATE, self.name).shape[-1]
         self.models = nn.ModuleList(
             ForwardModel(state_dim, action_spec.shape[-1], hidden) for _ in range(members)

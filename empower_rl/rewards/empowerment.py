@@ -27,6 +27,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Composite, TensorSpec
 from torchrl.modules import TanhNormal
 
+from empower_rl.constraints import NonNegativeInt, Positive, PositiveInt
 from empower_rl.envs import action_bounds
 from empower_rl.rewards.base import IntrinsicReward, require_key
 from empower_rl.rewards.icm import OBJECT_STATE
@@ -70,13 +71,13 @@ class EmpowermentReward(IntrinsicReward):
         observation_spec: Composite,
         action_spec: TensorSpec,
         bound: Callable[..., torch.nn.Module],
-        negatives: int = 1,
+        negatives: PositiveInt = 1,
         state_keys: Sequence[str] = ("observation",),
         object_change: bool = False,
-        lr: float = 1e-4,
-        epochs: int = 1,
-        minibatch_size: int | None = None,
-        replay_frames: int = 0,
+        lr: Positive = 1e-4,
+        epochs: PositiveInt = 1,
+        minibatch_size: PositiveInt | None = None,
+        replay_frames: NonNegativeInt = 0,
         name: str | None = None,
     ) -> None:
         super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size, replay_frames=replay_frames)

@@ -15,6 +15,7 @@ from torch import nn
 from torchrl.data import Composite, TensorSpec
 from torchrl.modules import MLP
 
+from empower_rl.constraints import Layers, Positive, PositiveInt
 from empower_rl.nets import zero_output_layer
 from empower_rl.rewards.base import IntrinsicReward, require_key
 
@@ -75,10 +76,10 @@ class ICMReward(IntrinsicReward):
         *,
         observation_spec: Composite,
         action_spec: TensorSpec,
-        hidden: Sequence[int] = (256,),
-        lr: float = 1e-3,
-        epochs: int = 1,
-        minibatch_size: int | None = None,
+        hidden: Layers = (256,),
+        lr: Positive = 1e-3,
+        epochs: PositiveInt = 1,
+        minibatch_size: PositiveInt | None = None,
         zero_init: bool = True,
         name: str | None = None,
     ) -> None:

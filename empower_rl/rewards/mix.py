@@ -39,6 +39,7 @@ on collected ``[num_envs, T]`` batches only.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Annotated, Literal, TypedDict
 
 import torch
 from tensordict import TensorDictBase
@@ -46,10 +47,23 @@ from torch import nn
 from torchrl.data import Composite, Unbounded
 from torchrl.envs import Transform
 
+from empower_rl.constraints import AtLeast, Finite, NonNegative, Positive, check_arguments
 from empower_rl.moments import RunningMoments
 
+#: ``norm_window``: how many values the running moments pool at most
+NormWindow = Annotated[int, AtLeast(2, "values")]
 
-AVERAGES = ("step", "batch")  # adaptive.average: over the envs of each time step (the paper), or the batch
+
+class Adaptive(TypedDict, total=False):
+    """The paper's adaptive ICM/empowerment weights (``reward.adaptive``; the module docstring)."""
+
+    icm: str  # the components' names
+    empowerment: str
+    threshold: Finite
+    slope: Positive
+    average: Literal["step", "batch"]  # over the envs of each time step (the paper), or the batch
+    calibrate: Annotated[int, AtLeast(2, "batches")] | None
+    factor: Positive
 
 
 class RewardMix(Transform):
@@ -84,20 +98,19 @@ class RewardMix(Transform):
         self,
         names: tuple[str, ...] = (),
         *,
-        beta: float = 0.01,
-        weights: Mapping[str, float] | None = None,
+        beta: NonNegative = 0.01,
+        weights: Mapping[str, NonNegative] | None = None,
         normalize: bool = True,
         norm_center: bool = False,
-        norm_window: int | None = None,
-        adaptive: Mapping[str, float | str] | None = None,
+        norm_window: NormWindow | None = None,
+        adaptive: Adaptive | None = None,
     ) -> None:
         super().__init__(in_keys=[], out_keys=[])
         if adaptive is not None:
             missing = [adaptive[k] for k in ("icm", "empowerment") if adaptive.get(k) not in names]
             if missing:
                 raise ValueError(f"reward.adaptive names {missing}, which are not among the components {list(names)}")
-            if adaptive.get("average", "step") not in AVERAGES:
-                raise ValueError(f"reward.adaptive.average={adaptive['average']}: choose one of {', '.join(AVERAGES)}")
+            check_arguments(RewardMix, adaptive=adaptive)
         self.adaptive = dict(adaptive) if adaptive is not None else None
         self.names = tuple(names)
         self.beta = beta

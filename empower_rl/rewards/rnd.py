@@ -9,7 +9,6 @@ update only when the trainer says so, and reward normalization left to ``RewardM
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -19,6 +18,7 @@ from torchrl.envs.transforms import RunningMeanStd
 from torchrl.modules import MLP
 from torchrl.objectives import RNDLoss
 
+from empower_rl.constraints import Layers, Positive, PositiveInt
 from empower_rl.rewards.base import IntrinsicReward, require_key
 
 
@@ -38,13 +38,13 @@ class RNDReward(IntrinsicReward):
         observation_spec: Composite,
         action_spec: TensorSpec,
         key: str = "observation",
-        hidden: Sequence[int] = (256, 256),
-        features: int = 64,
+        hidden: Layers = (256, 256),
+        features: PositiveInt = 64,
         obs_clip: float = 5.0,
         update_fraction: float = 1.0,
-        lr: float = 1e-4,
-        epochs: int = 1,
-        minibatch_size: int | None = None,
+        lr: Positive = 1e-4,
+        epochs: PositiveInt = 1,
+        minibatch_size: PositiveInt | None = None,
         name: str | None = None,
     ) -> None:
         super().__init__(name=name, lr=lr, epochs=epochs, minibatch_size=minibatch_size)
