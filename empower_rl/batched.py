@@ -28,14 +28,11 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-#: the tasks the batched backend steps (the others run on ``backend: gymnasium``)
-BATCHED_TASKS = (
-    "EmpowerRL/FetchBox-v0",
-    "EmpowerRL/FetchCylinder-v0",
-    "EmpowerRL/FetchSphere-v0",
-    "EmpowerRL/FetchPickAndPlace-v0",
-    "EmpowerRL/PR2Box-v0",
-)
+from envs.registry import TASKS
+
+#: the tasks the batched backend steps: those whose class is a BatchedTask (the others run on
+#: ``backend: gymnasium``)
+BATCHED_TASKS = tuple(task.id for task in TASKS.values() if task.batched)
 
 
 def info_spec(key: str, batch: tuple[int, ...] = (), device=None) -> Unbounded:
@@ -58,8 +55,6 @@ def check_task(task: str, *, name: str | None = None) -> None:
 
 
 def _template(task: str, kwargs: Mapping[str, Any]):
-    from envs.registry import TASKS
-
     module, name = TASKS[task].entry_point.split(":")
     return getattr(importlib.import_module(module), name)(**dict(kwargs))
 
@@ -91,8 +86,6 @@ class BatchedEnv(EnvBase):
         device: str | torch.device = "cpu",
     ):
         check_task(task)
-        from envs.registry import TASKS
-
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.task = task
         self.num_envs = num_envs

@@ -111,7 +111,7 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("collector.stagger", BOOL),
     ("collector.*", POSITIVE_INT),
     ("env.num_envs", POSITIVE_INT),
-    ("env.max_episode_steps", POSITIVE_INT),
+    ("env.max_episode_steps", POSITIVE_INT.or_null()),  # null: the task's own (envs.episode_steps)
     ("env.threads", POSITIVE_INT),
     ("seed", NON_NEGATIVE_INT),
     ("checkpoint_every_frames", POSITIVE_INT.or_null()),
@@ -129,7 +129,8 @@ ENV_SETTINGS = {
     "name": "run names, W&B groups and errors (train.run_identity)",
     "task": "the registered gymnasium id that envs.make_env builds",
     "num_envs": "collector.num_envs (conf/collector/default.yaml)",
-    "max_episode_steps": "gymnasium's TimeLimit in envs.make_env, and the evaluator's episode length",
+    "max_episode_steps": "gymnasium's TimeLimit in envs.make_env, and the evaluator's episode length "
+                         "(null: the task's own, envs.episode_steps)",
     "kwargs": "the task's constructor keywords (envs.make_env)",
     "policy_keys": "what the algorithm's actor and critic read (train.build_pieces)",
     "info_keys": "the task's info entries read into each step's TensorDict (envs.make_env)",

@@ -93,6 +93,25 @@ def check_backend(env_cfg: Mapping[str, Any], *, stagger: bool = False) -> None:
         check_task(env_cfg["task"], name=env_cfg.get("name"))
 
 
+def episode_steps(env_cfg: Mapping[str, Any]) -> int:
+    """The length of the task's episodes: ``env.max_episode_steps``, or (null) the length its
+    task class declares (``MAX_EPISODE_STEPS``, registered with gymnasium by envs/registry.py)."""
+    import importlib
+
+    import envs  # noqa: F401  (registers the suite)
+
+    steps = env_cfg.get("max_episode_steps")
+    if steps is not None:
+        return int(steps)
+    module, _, task = str(env_cfg["task"]).rpartition(":")  # "module:id" as gymnasium.make takes it
+    if module:
+        importlib.import_module(module)
+    steps = gym.spec(task).max_episode_steps
+    if steps is None:
+        raise ValueError(f"env.max_episode_steps=null: {task} has no registered episode length; give one")
+    return int(steps)
+
+
 def make_env(
     env_cfg: Mapping[str, Any],
     *,

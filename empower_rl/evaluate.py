@@ -27,7 +27,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from empower_rl.envs import make_env
+from empower_rl.envs import episode_steps, make_env
 from empower_rl.rewards.diayn import PRIMER, SKILL
 
 #: the info entries a per-skill evaluation reads (every task of the suite has them)
@@ -177,7 +177,7 @@ class Evaluator:
             self._env = make_env(self.env_cfg, num_envs=self.episodes * (self.skills or 1))
         self._env.set_seed(self.seed + 10_000 * self.calls)  # fresh but reproducible episodes
         self.calls += 1
-        steps = int(self.env_cfg["max_episode_steps"])
+        steps = episode_steps(self.env_cfg)
         with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
             return self._env.rollout(steps, policy, break_when_any_done=False)
 

@@ -49,6 +49,13 @@ class BatchedTask(Protocol):
     def batch_outputs(self, readings: np.ndarray, episode: dict[str, np.ndarray]) -> tuple[dict, np.ndarray, dict]: ...
 
 
+def steps_batched(env_class: type) -> bool:
+    """Whether ``env_class`` has every method of :class:`BatchedTask` (the batched backend
+    steps its task)."""
+    methods = [k for k, v in vars(BatchedTask).items() if callable(v) and not k.startswith("_")]
+    return all(callable(getattr(env_class, m, None)) for m in methods)
+
+
 class Layout:
     """Named columns of a readings row: what a task reads from an ``MjData`` after a step,
     as one float64 row per env (``fields``: ``(name, width)`` pairs, in order)."""

@@ -13,15 +13,14 @@ import mujoco
 
 from envs.fetch_lift import FetchLiftEnv
 
-TASK_ID = "EmpowerRL/FetchBox-v0"
-MAX_EPISODE_STEPS = 50
 EDGE = 0.05  # m
 
 
 class FetchBoxEnv(FetchLiftEnv):
     """Fetch lifting a 0.05 m cube; reward 50 (h - 0.01) within 0.01 m of its centre."""
 
-    TASK_ID = TASK_ID
+    TASK_ID = "EmpowerRL/FetchBox-v0"
+    MAX_EPISODE_STEPS = 50
     OBJECT_TYPE = mujoco.mjtGeom.mjGEOM_BOX
     OBJECT_SIZE = (EDGE / 2, EDGE / 2, EDGE / 2)
     REST_HALF_HEIGHT = EDGE / 2

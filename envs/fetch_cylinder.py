@@ -13,8 +13,6 @@ import mujoco
 
 from envs.fetch_lift import FetchLiftEnv
 
-TASK_ID = "EmpowerRL/FetchCylinder-v0"
-MAX_EPISODE_STEPS = 50
 RADIUS = 0.03  # m
 HEIGHT = 0.1  # m
 
@@ -22,7 +20,8 @@ HEIGHT = 0.1  # m
 class FetchCylinderEnv(FetchLiftEnv):
     """Fetch lifting a standing cylinder (r 0.03 m, 0.1 m high); reward 500 (h - 0.01)."""
 
-    TASK_ID = TASK_ID
+    TASK_ID = "EmpowerRL/FetchCylinder-v0"
+    MAX_EPISODE_STEPS = 50
     OBJECT_TYPE = mujoco.mjtGeom.mjGEOM_CYLINDER
     OBJECT_SIZE = (RADIUS, HEIGHT / 2, 0.0)  # MuJoCo cylinder: radius, half-length
     REST_HALF_HEIGHT = HEIGHT / 2

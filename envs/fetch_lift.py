@@ -29,7 +29,7 @@ table, 4-D action (gripper displacement x, y, z and finger command, each in [-1,
 from __future__ import annotations
 
 import os
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import gymnasium_robotics
@@ -60,12 +60,14 @@ CAMERA_CONFIG = {
 class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
     """Fetch lifting one object from the table, with the paper's sparse lift reward.
 
-    Subclasses name the task and the object (``TASK_ID``, ``OBJECT_TYPE``, ``OBJECT_SIZE``
-    in MuJoCo's geom size convention, ``REST_HALF_HEIGHT``: the object centre's height
-    above the table when it rests) and the reward defaults.
+    Subclasses name the task (``TASK_ID``, ``MAX_EPISODE_STEPS``: what envs/registry.py
+    registers) and the object (``OBJECT_TYPE``, ``OBJECT_SIZE`` in MuJoCo's geom size
+    convention, ``REST_HALF_HEIGHT``: the object centre's height above the table when it
+    rests) and the reward defaults.
     """
 
-    TASK_ID: str = ""
+    TASK_ID: ClassVar[str]
+    MAX_EPISODE_STEPS: ClassVar[int]
     OBJECT_TYPE: mujoco.mjtGeom = mujoco.mjtGeom.mjGEOM_BOX
     OBJECT_SIZE: tuple[float, float, float] = (0.025, 0.025, 0.025)
     REST_HALF_HEIGHT: float = 0.025

@@ -25,12 +25,11 @@ from envs import fetch_logic
 from envs.common import DEFAULT_OBJECT_ROTATION, OBJECT_STATE_DIMS, check_action, check_rotation
 from envs.fetch_logic import FetchTaskMixin
 
-TASK_ID = "EmpowerRL/FetchPickAndPlace-v0"
-MAX_EPISODE_STEPS = 50
-
-
 class FetchPickAndPlaceEnv(FetchTaskMixin, MujocoFetchPickAndPlaceEnv):
     """FetchPickAndPlace-v4 with the paper's reward and the empower-rl key contract."""
+
+    TASK_ID = "EmpowerRL/FetchPickAndPlace-v0"
+    MAX_EPISODE_STEPS = 50
 
     def __init__(self, distance_threshold: float = 0.05, settle_substeps: int = 20,
                  object_rotation: str = DEFAULT_OBJECT_ROTATION, **kwargs):
@@ -49,7 +48,7 @@ class FetchPickAndPlaceEnv(FetchTaskMixin, MujocoFetchPickAndPlaceEnv):
         return fetch_logic.goal_reward(achieved_goal, goal, self.distance_threshold)
 
     def step(self, action):
-        action = check_action(TASK_ID, action, self.action_space.shape)
+        action = check_action(self.TASK_ID, action, self.action_space.shape)
         obs, reward, terminated, truncated, info = super().step(action)
         info.update(self._diagnostics())
         # compute_reward gives numpy float32 (arrays for HER); step returns a Python float,

@@ -13,15 +13,14 @@ import mujoco
 
 from envs.fetch_lift import FetchLiftEnv
 
-TASK_ID = "EmpowerRL/FetchSphere-v0"
-MAX_EPISODE_STEPS = 50
 RADIUS = 0.04  # m
 
 
 class FetchSphereEnv(FetchLiftEnv):
     """Fetch lifting a sphere of radius 0.04 m; reward 50 (h - 0.01) near its centre."""
 
-    TASK_ID = TASK_ID
+    TASK_ID = "EmpowerRL/FetchSphere-v0"
+    MAX_EPISODE_STEPS = 50
     OBJECT_TYPE = mujoco.mjtGeom.mjGEOM_SPHERE
     OBJECT_SIZE = (RADIUS, 0.0, 0.0)
     REST_HALF_HEIGHT = RADIUS

@@ -63,8 +63,6 @@ from envs.common import (
     read_object,
 )
 
-TASK_ID = "EmpowerRL/PR2Box-v0"
-MAX_EPISODE_STEPS = 100
 #: The scene around the robot, written for this task.
 SCENE_XML_PATH = os.path.join(os.path.dirname(__file__), "assets", "pr2_box.xml")
 
@@ -185,7 +183,7 @@ def robosuite_models_dir() -> str:
     because its ``__init__`` imports robosuite)."""
     spec = importlib.util.find_spec("robosuite_models")
     if spec is None or not spec.submodule_search_locations:
-        raise ImportError(f"{TASK_ID}: needs the PR2 model of the package robosuite-models; pip install robosuite-models")
+        raise ImportError(f"{PR2BoxEnv.TASK_ID}: needs the PR2 model of the package robosuite-models; pip install robosuite-models")
     return list(spec.submodule_search_locations)[0]
 
 
@@ -295,6 +293,8 @@ def ik_step(
 class PR2BoxEnv(gym.Env):
     """PR2 right arm and gripper lifting a 0.06 m cube from a table; reward 500 (h - 0.012)."""
 
+    TASK_ID = "EmpowerRL/PR2Box-v0"
+    MAX_EPISODE_STEPS = 100
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 25}
 
     def __init__(
@@ -442,7 +442,7 @@ class PR2BoxEnv(gym.Env):
         return obs, info
 
     def step(self, action: np.ndarray):
-        action = check_action(TASK_ID, action, self.action_space.shape)
+        action = check_action(self.TASK_ID, action, self.action_space.shape)
         self.step_physics(self.data, np.clip(action, -1.0, 1.0))
         if self.render_mode == "human":
             self.render()
@@ -480,7 +480,7 @@ class PR2BoxEnv(gym.Env):
     # -- rendering ------------------------------------------------------------------------
     def render(self):
         if self.render_mode is None:
-            gym.logger.warn(f"{TASK_ID}: render() without a render_mode; pass render_mode='rgb_array'")
+            gym.logger.warn(f"{self.TASK_ID}: render() without a render_mode; pass render_mode='rgb_array'")
             return None
         if self._renderer is None:
             from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer

@@ -1,4 +1,9 @@
-"""The one registry of empower-rl tasks; ``import envs`` registers them with gymnasium."""
+"""The one registry of empower-rl tasks; ``import envs`` registers them with gymnasium.
+
+Each task class declares its gymnasium id and episode length (``TASK_ID``,
+``MAX_EPISODE_STEPS``); :data:`TASKS` reads them from the classes listed here, and whether
+the batched backend can step a task from the class too (:func:`envs.common.steps_batched`).
+"""
 
 from __future__ import annotations
 
@@ -6,26 +11,35 @@ from dataclasses import dataclass, field
 
 import gymnasium as gym
 
+from envs.common import steps_batched
+from envs.fetch_box import FetchBoxEnv
+from envs.fetch_cylinder import FetchCylinderEnv
+from envs.fetch_pick_place import FetchPickAndPlaceEnv
+from envs.fetch_sphere import FetchSphereEnv
+from envs.pr2_box import PR2BoxEnv
+
 
 @dataclass(frozen=True)
 class Task:
-    """One task: its gymnasium id, entry point and episode length."""
+    """One task: its gymnasium id, entry point and episode length, and whether the batched
+    backend (``empower_rl.batched``) steps it."""
 
     id: str
     entry_point: str
     max_episode_steps: int
     kwargs: dict = field(default_factory=dict)
+    batched: bool = False
+
+    @classmethod
+    def of(cls, env_class: type) -> Task:
+        """The task that ``env_class`` declares."""
+        return cls(env_class.TASK_ID, f"{env_class.__module__}:{env_class.__qualname__}",
+                   env_class.MAX_EPISODE_STEPS, batched=steps_batched(env_class))
 
 
 TASKS: dict[str, Task] = {
     t.id: t
-    for t in [
-        Task("EmpowerRL/FetchPickAndPlace-v0", "envs.fetch_pick_place:FetchPickAndPlaceEnv", 50),
-        Task("EmpowerRL/FetchBox-v0", "envs.fetch_box:FetchBoxEnv", 50),
-        Task("EmpowerRL/FetchCylinder-v0", "envs.fetch_cylinder:FetchCylinderEnv", 50),
-        Task("EmpowerRL/FetchSphere-v0", "envs.fetch_sphere:FetchSphereEnv", 50),
-        Task("EmpowerRL/PR2Box-v0", "envs.pr2_box:PR2BoxEnv", 100),
-    ]
+    for t in map(Task.of, [FetchPickAndPlaceEnv, FetchBoxEnv, FetchCylinderEnv, FetchSphereEnv, PR2BoxEnv])
 }
 
 

@@ -204,8 +204,14 @@ def test_shipped_configs_pass_and_every_numeric_setting_has_a_rule(saved):
 
 
 def test_docs_list_every_value_rule():
-    """docs/bad_input.md is where a user reads what a key accepts: every pattern is in it."""
+    """docs/bad_input.md is where a user reads what a key accepts: every pattern and every
+    hint of empower_rl.constraints is in it."""
+    import typing
+
+    from empower_rl import constraints
     from empower_rl.config import RULES
 
     doc = (ROOT / "docs" / "bad_input.md").read_text()
     assert not [p for p, _ in RULES if f"`{p}`" not in doc]
+    hints = [name for name, v in vars(constraints).items() if typing.get_origin(v) is typing.Annotated]
+    assert hints and not [h for h in hints if f"`{h}`" not in doc]

@@ -136,6 +136,11 @@ def test_scripted_lift_earns_reward_on_the_batched_backend(task):
         env.close()
 
 
+def test_the_batched_backend_steps_every_task_of_the_suite():
+    """BATCHED_TASKS is read off the task classes (envs.common.steps_batched): today every one."""
+    assert set(BATCHED_TASKS) == set(envs.TASKS)
+
+
 def test_batched_backend_refuses_bad_input():
     with pytest.raises(ValueError, match=r"env.backend=foo: choose one of gymnasium, batched"):
         make_env(dict(task="EmpowerRL/FetchBox-v0", backend="foo"), num_envs=1)

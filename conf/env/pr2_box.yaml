@@ -7,7 +7,7 @@ defaults:
 name: pr2_box
 task: EmpowerRL/PR2Box-v0
 num_envs: 40              # the paper's parallel PR2 envs ("due to its higher CPU requirement")
-max_episode_steps: 100
+max_episode_steps: null   # null: the task's own episode length (its class's MAX_EPISODE_STEPS)
 kwargs:                   # constructor keywords of the task (reward_scale, joint_step, ...)
   object_rotation: matrix # object_state's rotation: matrix (two columns, 15-D, continuous) or euler
                           # (XYZ angles, 12-D, the paper's reading: jumps of 2 pi at +-pi; envs/common.py)

@@ -48,12 +48,12 @@ def policy_rollout(env_cfg, policy, *, episodes: int, seed: int) -> TensorDict:
     """``episodes`` episodes of the behaviour (stochastic) policy, ``[episodes, T]``."""
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-    from empower_rl.envs import make_env
+    from empower_rl.envs import episode_steps, make_env
 
     env = make_env(env_cfg, num_envs=episodes, seed=seed)
     try:
         with set_exploration_type(ExplorationType.RANDOM), torch.no_grad():
-            return env.rollout(int(env_cfg["max_episode_steps"]), policy, break_when_any_done=False)
+            return env.rollout(episode_steps(env_cfg), policy, break_when_any_done=False)
     finally:
         env.close(raise_if_closed=False)
 
@@ -65,9 +65,10 @@ def scripted_rollout(env_cfg, *, episodes: int, seed: int) -> TensorDict | None:
     import gymnasium as gym
 
     import envs  # noqa: F401
+    from empower_rl.envs import episode_steps
     from envs.scripted import has_scripted_policy, scripted_policy
 
-    steps = int(env_cfg["max_episode_steps"])
+    steps = episode_steps(env_cfg)
     rows = []
     for episode in range(episodes):
         env = gym.make(env_cfg["task"], **dict(env_cfg.get("kwargs") or {})).unwrapped

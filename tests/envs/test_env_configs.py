@@ -10,6 +10,7 @@ from hydra import compose, initialize_config_dir
 
 import envs
 from empower_rl.config import ENV_SETTINGS
+from empower_rl.envs import episode_steps
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 ENV_FILES = sorted((CONF / "env").glob("*.yaml"))
@@ -42,7 +43,8 @@ def test_env_file_schema_and_paper_defaults(path: Path, conf_dir: Path):
     assert env.name == path.stem
     assert env.task in envs.TASKS
     assert env.num_envs == PAPER_NUM_ENVS[robot]
-    assert env.max_episode_steps == envs.TASKS[env.task].max_episode_steps
+    assert env.max_episode_steps is None  # the task's own: one number, on its class
+    assert episode_steps(env) == envs.TASKS[env.task].max_episode_steps
     assert env.success_key in env.info_keys
 
 

@@ -275,12 +275,13 @@ def test_reward_keywords_follow_the_paper():
     assert pr2.lift_reward(0.112, False) == 0.0
 
 
-def test_episode_length_defaults_match_the_task_modules_and_can_be_overridden():
-    import importlib
+def test_the_registry_is_read_off_the_task_classes_and_lengths_can_be_overridden():
+    import gymnasium as gym
+    from gymnasium.envs.registration import load_env_creator
 
-    for task in TASK_IDS:
-        module = importlib.import_module(envs.TASKS[task].entry_point.split(":")[0])
-        assert envs.TASKS[task].max_episode_steps == module.MAX_EPISODE_STEPS, task
+    for task in TASK_IDS:  # each class declares its id and length once; the registry reads them
+        cls = load_env_creator(envs.TASKS[task].entry_point)
+        assert (cls.TASK_ID, cls.MAX_EPISODE_STEPS) == (task, gym.spec(task).max_episode_steps)
     env = envs.make("EmpowerRL/FetchBox-v0", max_episode_steps=7)
     env.reset(seed=0)
     truncated = [env.step(env.action_space.sample())[3] for _ in range(7)]

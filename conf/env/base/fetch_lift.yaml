@@ -8,7 +8,7 @@ defaults:
 name: ???                 # the env file's name
 task: ???                 # its registered task (envs/registry.py)
 num_envs: 60              # the paper's parallel Fetch envs
-max_episode_steps: 50
+max_episode_steps: null   # null: the task's own episode length (its class's MAX_EPISODE_STEPS)
 kwargs:                   # constructor keywords of the task (reward_scale, height_threshold, ...)
   object_rotation: matrix # object_state's rotation: matrix (two columns, 15-D, continuous) or euler
                           # (XYZ angles, 12-D, the paper's reading: jumps of 2 pi at +-pi; envs/common.py)
