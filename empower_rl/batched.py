@@ -28,6 +28,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from empower_rl.keys import ACTION, REWARD
 from envs.registry import TASKS
 
 #: the tasks the batched backend steps: those whose class is a BatchedTask (the others run on
@@ -181,7 +182,7 @@ class BatchedEnv(EnvBase):
         return out
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        action = tensordict.get("action").detach().cpu().numpy().astype(np.float64)
+        action = tensordict.get(ACTION).detach().cpu().numpy().astype(np.float64)
         if action.shape != (self.num_envs, *self._low.shape) or not np.all(np.isfinite(action)):
             raise ValueError(f"{self.task}: action has shape {action.shape} or non-finite values; "
                              f"expected finite values, shape {(self.num_envs, *self._low.shape)}")
@@ -191,7 +192,7 @@ class BatchedEnv(EnvBase):
         out, reward = self._outputs()
         truncated = torch.from_numpy(self.elapsed >= self.max_episode_steps).reshape(-1, 1)
         out.update({
-            "reward": torch.from_numpy(np.asarray(reward, dtype=np.float32)).reshape(-1, 1),
+            REWARD: torch.from_numpy(np.asarray(reward, dtype=np.float32)).reshape(-1, 1),
             "done": truncated.clone(),
             "terminated": torch.zeros_like(truncated),
             "truncated": truncated,

@@ -27,6 +27,8 @@ import math
 import torch
 from tensordict import TensorDictBase
 
+from empower_rl.keys import INTRINSIC, NORM, OBJECT_STATE, W_ICM
+
 #: Lift above rest (m) counted as "lifted": the paper's Fetch reward threshold.
 LIFT_HEIGHT = 0.01
 #: Tilt (rad) counted as "tipped over".
@@ -59,12 +61,12 @@ def manipulation_metrics(batch: TensorDictBase) -> dict[str, float]:
     for key, name in (("contact", "contact_fraction"), ("grasp", "grasp_fraction")):
         if key in keys:
             out[f"train/{name}"] = float(nxt.get(key).float().mean())
-    if "object_state" in batch.keys():
-        step = nxt.get("object_state")[..., :3] - batch.get("object_state")[..., :3]
+    if OBJECT_STATE in batch.keys():
+        step = nxt.get(OBJECT_STATE)[..., :3] - batch.get(OBJECT_STATE)[..., :3]
         moved = step.norm(dim=-1) > MOVED
         out["train/object_moved_fraction"] = float(moved.float().mean())
-        if "intrinsic" in keys:
-            out.update(intrinsic_metrics(nxt.get("intrinsic"), moved))
+        if INTRINSIC in keys:
+            out.update(intrinsic_metrics(nxt.get(INTRINSIC), moved))
     if "object_height" not in keys:
         return out
     height = nxt.get("object_height").float()
@@ -86,8 +88,8 @@ def intrinsic_metrics(intrinsic: TensorDictBase, moved: torch.Tensor) -> dict[st
     ``("next", "intrinsic")`` entries, ``[*B]``) and ``train/empowerment_share``."""
     out = {}
     for name, value in intrinsic.items():
-        if name == "w_icm":
+        if name == W_ICM:
             out["train/empowerment_share"] = float((value < 0.5).float().mean())
-        elif not name.endswith("_norm") and moved.any() and not moved.all():
+        elif not name.endswith(NORM) and moved.any() and not moved.all():
             out[f"train/auc_moved/{name}"] = auc(value[moved].float(), value[~moved].float())
     return out

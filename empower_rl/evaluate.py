@@ -28,7 +28,8 @@ from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from empower_rl.envs import episode_steps, make_env
-from empower_rl.rewards.diayn import PRIMER, SKILL
+from empower_rl.keys import ACTION, EPISODE_REWARD, OBJECT_STATE, SKILL
+from empower_rl.rewards.diayn import PRIMER
 
 #: the info entries a per-skill evaluation reads (every task of the suite has them)
 SKILL_INFO = ("grip_pos", "object_height", "contact", "grasp")
@@ -72,7 +73,7 @@ def at_end(rollout: TensorDictBase, key, last: torch.Tensor) -> torch.Tensor:
 def rollout_metrics(rollout: TensorDictBase, success_key: str | None) -> dict[str, float]:
     """Mean extrinsic return (and success) of each env's first episode of ``rollout`` [E, T]."""
     _, last = first_episode(rollout)
-    metrics = {"eval/episode_return": float(at_end(rollout, "episode_reward", last).mean())}
+    metrics = {"eval/episode_return": float(at_end(rollout, EPISODE_REWARD, last).mean())}
     if success_key:
         metrics["eval/success_rate"] = float(at_end(rollout, success_key, last).float().mean())
     return metrics
@@ -82,7 +83,7 @@ def per_episode(rollout: TensorDictBase) -> dict[str, torch.Tensor]:
     """Each env's first episode of ``rollout`` [E, T] as the numbers of :data:`SKILL_COLUMNS`, [E] each."""
     valid, last = first_episode(rollout)
     nxt = rollout.get("next")
-    obj = at_end(rollout, "object_state", last)[:, :3] - rollout.get("object_state")[:, 0, :3]
+    obj = at_end(rollout, OBJECT_STATE, last)[:, :3] - rollout.get(OBJECT_STATE)[:, 0, :3]
     eff = at_end(rollout, "grip_pos", last) - rollout.get("grip_pos")[:, 0]
     steps = valid.float().sum(-1)
 
@@ -93,7 +94,7 @@ def per_episode(rollout: TensorDictBase) -> dict[str, torch.Tensor]:
     out = {"object_dx": obj[:, 0], "object_dy": obj[:, 1], "object_dz": obj[:, 2], "object_moved": obj.norm(dim=-1),
            "object_height_max": height, "contact": fraction("contact"), "grasp": fraction("grasp"),
            "effector_dx": eff[:, 0], "effector_dy": eff[:, 1], "effector_dz": eff[:, 2],
-           "effector_moved": eff.norm(dim=-1), "return": at_end(rollout, "episode_reward", last).squeeze(-1)}
+           "effector_moved": eff.norm(dim=-1), "return": at_end(rollout, EPISODE_REWARD, last).squeeze(-1)}
     return {k: out[k].float() for k in SKILL_COLUMNS}
 
 
@@ -147,7 +148,7 @@ def render_episode(env_cfg: Mapping[str, Any], policy, *, seed: int, size: int, 
             td = TensorDict({k: torch.as_tensor(np.asarray(obs[k]), dtype=torch.float32)[None] for k in keys}
                             | fixed, [1])
             with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-                action = policy(td)["action"][0].cpu().numpy()
+                action = policy(td)[ACTION][0].cpu().numpy()
             obs, reward, terminated, truncated, info = env.step(action)
             total += float(reward)
             done = terminated or truncated

@@ -37,6 +37,7 @@ from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
 
 from empower_rl.constraints import check_arguments
 from empower_rl.errors import ConfigError
+from empower_rl.keys import LOC, SCALE
 from empower_rl.moments import RunningMoments
 
 Activation = Literal["relu", "elu", "tanh", "silu"]
@@ -229,9 +230,9 @@ def tanh_normal_actor(
         TensorDictSequential(
             *first,
             TensorDictModule(net, in_keys=list(in_keys), out_keys=["policy_params"]),
-            TensorDictModule(head, in_keys=["policy_params"], out_keys=["loc", "scale"]),
+            TensorDictModule(head, in_keys=["policy_params"], out_keys=[LOC, SCALE]),
         ),
-        in_keys=["loc", "scale"], spec=action_spec, distribution_class=TanhNormal,
+        in_keys=[LOC, SCALE], spec=action_spec, distribution_class=TanhNormal,
         distribution_kwargs={"low": low.to(device), "high": high.to(device)}, return_log_prob=True,
     ).to(device)
 

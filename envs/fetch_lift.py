@@ -38,6 +38,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.fetch_env import MujocoFetchEnv
 
+from empower_rl.keys import EXTRINSIC_REWARD, OBJECT_STATE, OBSERVATION
 from envs import fetch_logic
 from envs.common import DEFAULT_OBJECT_ROTATION, OBJECT_STATE_DIMS, check_action, check_rotation
 from envs.fetch_logic import FetchTaskMixin
@@ -132,8 +133,8 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
         obs = self._observe()
         self.observation_space = spaces.Dict(
             {
-                "observation": spaces.Box(-np.inf, np.inf, obs["observation"].shape, np.float64),
-                "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIMS[object_rotation],), np.float64),
+                OBSERVATION: spaces.Box(-np.inf, np.inf, obs[OBSERVATION].shape, np.float64),
+                OBJECT_STATE: spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIMS[object_rotation],), np.float64),
             }
         )
 
@@ -184,11 +185,11 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
     def batch_outputs(self, r: np.ndarray, episode: dict[str, np.ndarray]):
         """Observations, lift reward and ``info`` for readings ``[N, width]``."""
         obs = {
-            "observation": fetch_logic.observation(r, self.dt),
-            "object_state": fetch_logic.object_state(r, self.dt, self.object_rotation),
+            OBSERVATION: fetch_logic.observation(r, self.dt),
+            OBJECT_STATE: fetch_logic.object_state(r, self.dt, self.object_rotation),
         }
         info = fetch_logic.lift_info(r, episode["rest_height"], **self.reward_params)
-        return obs, info["extrinsic_reward"], info
+        return obs, info[EXTRINSIC_REWARD], info
 
     @property
     def reward_params(self) -> dict[str, float]:

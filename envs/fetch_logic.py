@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 from gymnasium_robotics.utils import rotations
 
+from empower_rl.keys import EXTRINSIC_REWARD
 from envs.common import DEFAULT_OBJECT_ROTATION, OBJECT_FIELDS, Layout, object_state_of, one_env_info, read_object, settle_fetch_object  # noqa: F401
 
 #: a Fetch task's readings row; velocities are world-frame, per second
@@ -141,7 +142,7 @@ def lift_info(r: np.ndarray, rest_height, *, reward_scale: float, height_thresho
         "near": grip_distance < grasp_distance,
         "contact": n > 0,
         "grasp": n == 2,
-        "extrinsic_reward": reward.astype(np.float32),
+        EXTRINSIC_REWARD: reward.astype(np.float32),
         "is_success": (reward > 0.0).astype(np.float32),
         "tilt": np.arccos(np.clip(col(r, "object_mat")[..., 8], -1.0, 1.0)).astype(np.float32),
         "grip_pos": grip.astype(np.float32),

@@ -21,6 +21,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.pick_and_place import MujocoFetchPickAndPlaceEnv
 
+from empower_rl.keys import ACHIEVED_GOAL, DESIRED_GOAL, OBJECT_STATE, OBSERVATION
 from envs import fetch_logic
 from envs.common import DEFAULT_OBJECT_ROTATION, OBJECT_STATE_DIMS, check_action, check_rotation
 from envs.fetch_logic import FetchTaskMixin
@@ -40,7 +41,7 @@ class FetchPickAndPlaceEnv(FetchTaskMixin, MujocoFetchPickAndPlaceEnv):
         self.observation_space = spaces.Dict(
             {
                 **self.observation_space.spaces,
-                "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIMS[self.object_rotation],), np.float64),
+                OBJECT_STATE: spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIMS[self.object_rotation],), np.float64),
             }
         )
 
@@ -70,10 +71,10 @@ class FetchPickAndPlaceEnv(FetchTaskMixin, MujocoFetchPickAndPlaceEnv):
         """Observations (goal keys too), 0/1 reward and ``info`` for readings ``[N, width]``."""
         achieved, goal = fetch_logic.col(r, "object_pos").copy(), episode["goal"]
         obs = {
-            "observation": fetch_logic.observation(r, self.dt),
-            "achieved_goal": achieved,
-            "desired_goal": goal.copy(),
-            "object_state": fetch_logic.object_state(r, self.dt, self.object_rotation),
+            OBSERVATION: fetch_logic.observation(r, self.dt),
+            ACHIEVED_GOAL: achieved,
+            DESIRED_GOAL: goal.copy(),
+            OBJECT_STATE: fetch_logic.object_state(r, self.dt, self.object_rotation),
         }
         info = fetch_logic.pick_place_info(r, goal, self.height_offset, self.distance_threshold)
         return obs, fetch_logic.goal_reward(achieved, goal, self.distance_threshold), info
@@ -83,7 +84,7 @@ class FetchPickAndPlaceEnv(FetchTaskMixin, MujocoFetchPickAndPlaceEnv):
         # upstream's constructor observes once before any goal is drawn (self.goal is empty)
         goal = self.goal if self.goal.size else np.zeros(3)
         obs, _, self._info = self.batch_outputs(self.readings(), {"goal": goal[None]})
-        return {k: v[0] for k, v in obs.items()} | {"desired_goal": self.goal.copy()}
+        return {k: v[0] for k, v in obs.items()} | {DESIRED_GOAL: self.goal.copy()}
 
     def _diagnostics(self) -> dict:
         # the info of the observation just made (step and reset end with _get_obs)

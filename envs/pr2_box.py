@@ -51,6 +51,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from empower_rl.keys import EXTRINSIC_REWARD, OBJECT_STATE, OBSERVATION
 from envs.common import (
     OBJECT_FIELDS,
     DEFAULT_OBJECT_ROTATION,
@@ -171,11 +172,11 @@ def pr2_outputs(r: np.ndarray, rest_height, dt: float, *, reward_scale: float, h
         "contact_right": right,
         "contact": left | right,
         "grasp": grasp,
-        "extrinsic_reward": reward.astype(np.float32),
+        EXTRINSIC_REWARD: reward.astype(np.float32),
         "is_success": (reward > 0.0).astype(np.float32),
         "grip_pos": PR2.col(r, "grip_pos").astype(np.float32),
     }
-    return {"observation": obs, "object_state": obj}, reward, info
+    return {OBSERVATION: obs, OBJECT_STATE: obj}, reward, info
 
 
 def robosuite_models_dir() -> str:
@@ -368,8 +369,8 @@ class PR2BoxEnv(gym.Env):
         obs = self._observe()
         self.observation_space = spaces.Dict(
             {
-                "observation": spaces.Box(-np.inf, np.inf, obs["observation"].shape, np.float64),
-                "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIMS[self.object_rotation],), np.float64),
+                OBSERVATION: spaces.Box(-np.inf, np.inf, obs[OBSERVATION].shape, np.float64),
+                OBJECT_STATE: spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIMS[self.object_rotation],), np.float64),
             }
         )
         self._renderer = None

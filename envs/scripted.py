@@ -15,6 +15,7 @@ from typing import Protocol
 import gymnasium as gym
 import numpy as np
 
+from empower_rl.keys import OBJECT_STATE, OBSERVATION
 from envs.fetch_lift import FetchLiftEnv
 from envs.pr2_box import GRIP_DOWN, PR2BoxEnv, ik_step
 
@@ -43,7 +44,7 @@ class FetchLiftController:
         return np.append(np.clip(self.gain * (target - grip), -1.0, 1.0), fingers)
 
     def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        o = obs["observation"]
+        o = obs[OBSERVATION]
         grip, obj = o[0:3], o[3:6]
         if self.phase == "above":
             target = obj + [0.0, 0.0, self.hover]
@@ -86,7 +87,7 @@ class PR2LiftController:
     def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         env = self.env
         grip = self.data.site_xpos[env.grip_site]
-        obj = obs["object_state"][:3]
+        obj = obs[OBJECT_STATE][:3]
         if self.phase == "above":
             target = obj + [0.0, 0.0, self.hover]
             if np.linalg.norm(target - grip) < 0.01:

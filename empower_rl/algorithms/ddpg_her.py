@@ -35,9 +35,9 @@ from empower_rl.algorithms.replay import FilledRows, ReplayLearner, RewardTrain,
 from empower_rl.constraints import Discount, Fraction, Layers, NonNegative, NonNegativeInt, Positive, PositiveInt
 from empower_rl.errors import ConfigError
 from empower_rl.envs import action_bounds
+from empower_rl.keys import ACHIEVED_GOAL, ACTION, DESIRED_GOAL, EXTRINSIC_REWARD, OBSERVATION, REWARD
 from empower_rl.nets import ActionBox, InputNorm, in_features
 
-GOAL, ACHIEVED = "desired_goal", "achieved_goal"
 
 
 class TaskGoalReward:
@@ -63,8 +63,8 @@ class TaskGoalReward:
         return np.asarray(self._env.unwrapped.compute_reward(achieved_goal, desired_goal, None))
 
     def __call__(self, td: TensorDictBase) -> torch.Tensor:
-        achieved = td.get(("next", ACHIEVED))
-        reward = self.compute_reward(achieved.detach().cpu().numpy(), td.get(GOAL).detach().cpu().numpy())
+        achieved = td.get(("next", ACHIEVED_GOAL))
+        reward = self.compute_reward(achieved.detach().cpu().numpy(), td.get(DESIRED_GOAL).detach().cpu().numpy())
         return torch.as_tensor(reward, dtype=torch.float32, device=achieved.device).reshape(*achieved.shape[:-1], 1)
 
     def __getstate__(self) -> dict:
@@ -103,7 +103,7 @@ class HERExploration(TensorDictModuleBase):
 
     def __init__(self, low: torch.Tensor, high: torch.Tensor, *, noise_eps: float, random_eps: float) -> None:
         super().__init__()
-        self.in_keys, self.out_keys = ["action"], ["action"]
+        self.in_keys, self.out_keys = [ACTION], [ACTION]
         self.register_buffer("low", low.clone().float())
         self.register_buffer("high", high.clone().float())
         self.noise_eps, self.random_eps = noise_eps, random_eps
@@ -111,12 +111,12 @@ class HERExploration(TensorDictModuleBase):
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         if exploration_type() not in (ExplorationType.RANDOM, None):
             return tensordict
-        action = tensordict.get("action")
+        action = tensordict.get(ACTION)
         max_u = (self.high - self.low) / 2
         noisy = (action + self.noise_eps * max_u * torch.randn_like(action)).clamp(self.low, self.high)
         uniform = self.low + (self.high - self.low) * torch.rand_like(action)
         pick = torch.rand(action.shape[:-1] + (1,), device=action.device) < self.random_eps
-        tensordict.set("action", torch.where(pick, uniform, noisy))
+        tensordict.set(ACTION, torch.where(pick, uniform, noisy))
         return tensordict
 
 
@@ -159,7 +159,7 @@ class DDPGHER(ReplayLearner):
         *,
         observation_spec: Composite,
         action_spec: TensorSpec,
-        policy_keys: Sequence[str] = ("observation", GOAL),
+        policy_keys: Sequence[str] = (OBSERVATION, DESIRED_GOAL),
         reward=None,
         env: Mapping[str, Any] | None = None,
         hidden: Layers = (256, 256, 256),
@@ -185,16 +185,16 @@ class DDPGHER(ReplayLearner):
                          warmup_frames=warmup_frames, reward_update_every=reward_update_every,
                          reward_train=reward_train, device=device)
         have = set(observation_spec.keys(True))
-        if GOAL not in have or ACHIEVED not in have:
+        if DESIRED_GOAL not in have or ACHIEVED_GOAL not in have:
             raise ConfigError(
                 f"algorithm=ddpg_her needs a goal-conditioned env; env={self.env.get('name', '?')} has no "
-                f"{GOAL}/{ACHIEVED} (choose env=fetch_pick_place)"
+                f"{DESIRED_GOAL}/{ACHIEVED_GOAL} (choose env=fetch_pick_place)"
             )
         if "task" not in self.env:
             raise ConfigError("algorithm=ddpg_her relabels goals with the task's compute_reward: pass "
                               "env={'task': <gymnasium id>, 'kwargs': {...}} (train.py passes the env config)")
         # goal-conditioned networks: they read the (relabelled) goal whatever policy_keys says
-        keys = list(policy_keys) + ([GOAL] if GOAL not in policy_keys else [])
+        keys = list(policy_keys) + ([DESIRED_GOAL] if DESIRED_GOAL not in policy_keys else [])
         dims = in_features(observation_spec, keys)
         n_act = action_spec.shape[-1]
         low, high = action_bounds(action_spec)
@@ -209,7 +209,7 @@ class DDPGHER(ReplayLearner):
             TensorDictModule(
                 ActionBox(MLP(in_features=sum(dims.values()), out_features=n_act, num_cells=list(hidden),
                               activation_class=nn.ReLU), low, high, squash=True),
-                in_keys=normed, out_keys=["action"],
+                in_keys=normed, out_keys=[ACTION],
             ),
         ).to(device)
         self.critic = TensorDictSequential(
@@ -217,7 +217,7 @@ class DDPGHER(ReplayLearner):
             TensorDictModule(
                 ActionBox(MLP(in_features=sum(dims.values()) + n_act, out_features=1,
                               num_cells=list(hidden), activation_class=nn.ReLU), low, high, squash=False),
-                in_keys=[*normed, "action"], out_keys=["state_action_value"],
+                in_keys=[*normed, ACTION], out_keys=["state_action_value"],
             ),
         ).to(device)
         #: what collector workers and evaluation run: the actor, plus noise when exploring
@@ -241,11 +241,11 @@ class DDPGHER(ReplayLearner):
             self.task_reward,
             her_ratio=1 - 1 / (1 + self.replay_k),
             strategy="future",
-            goal_key=GOAL,
+            goal_key=DESIRED_GOAL,
             # the goal achieved after acting: baselines' "future" semantics (TORCHRL_NOTES)
-            achieved_goal_key=("next", ACHIEVED),
+            achieved_goal_key=("next", ACHIEVED_GOAL),
             # relabel r^e; the mix re-adds the intrinsic bonus after relabelling
-            reward_key=("next", "extrinsic_reward"),
+            reward_key=("next", EXTRINSIC_REWARD),
             storage=LazyTensorStorage(self.buffer_size, device=self.device),
             batch_size=self.batch_size,
             checkpointer=FilledRows(),
@@ -268,10 +268,10 @@ class DDPGHER(ReplayLearner):
         """Whole episodes per env row; the inputs (and the achieved goals HER substitutes for
         the desired ones) folded into the normalizer, which the targets then copy."""
         check_whole_episodes(batch)
-        if ("next", "extrinsic_reward") not in batch.keys(True):  # no reward pipeline ran on it
-            batch.set(("next", "extrinsic_reward"), batch.get(("next", "reward")).clone())
+        if ("next", EXTRINSIC_REWARD) not in batch.keys(True):  # no reward pipeline ran on it
+            batch.set(("next", EXTRINSIC_REWARD), batch.get(("next", REWARD)).clone())
         flat = storable(batch)
-        self.input_norm.update(flat, extra={GOAL: [("next", ACHIEVED)]})
+        self.input_norm.update(flat, extra={DESIRED_GOAL: [("next", ACHIEVED_GOAL)]})
         self.sync_target_buffers()
         return flat
 
@@ -280,7 +280,7 @@ class DDPGHER(ReplayLearner):
         ``("next", "reward")``, actor loss -Q(s, μ(s)) + action_l2 ‖μ(s)/max_u‖²."""
         losses = self.loss(sample)
         max_u = self.policy[-1].high
-        action = self.actor(sample.select(*self.actor.in_keys).clone()).get("action")
+        action = self.actor(sample.select(*self.actor.in_keys).clone()).get(ACTION)
         l2 = self.action_l2 * (action / max_u).pow(2).mean()
         total = losses["loss_actor"] + l2 + losses["loss_value"]
         self.optimizer.zero_grad()

@@ -22,6 +22,7 @@ from torchrl.objectives.value import GAE
 
 from empower_rl.algorithms.base import Algorithm
 from empower_rl.constraints import Discount, Fraction, Layers, NonNegative, OpenFraction, Positive, PositiveInt
+from empower_rl.keys import ACTION, OBSERVATION, SCALE
 from empower_rl.nets import InputNorm, Scale, in_features, tanh_normal_actor
 from empower_rl.timing import Timer
 
@@ -79,7 +80,7 @@ class PPO(Algorithm):
         *,
         observation_spec: Composite,
         action_spec: TensorSpec,
-        policy_keys: Sequence[str] = ("observation",),
+        policy_keys: Sequence[str] = (OBSERVATION,),
         reward=None,
         env: Mapping[str, Any] | None = None,
         hidden: Layers = (128, 64, 32),
@@ -140,9 +141,9 @@ class PPO(Algorithm):
         with timer("policy_update"):
             sums, steps = self._epochs(batch)
         out.update({name: value / steps for name, value in sums.items()})
-        out["train/action_scale"] = float(batch.get("scale").mean()) if "scale" in batch.keys() else float("nan")
+        out["train/action_scale"] = float(batch.get(SCALE).mean()) if SCALE in batch.keys() else float("nan")
         # actions pinned at the bounds: a TanhNormal entropy estimate far below zero means this
-        out["train/action_saturated"] = float((batch.get("action").abs() > 0.99).float().mean())
+        out["train/action_saturated"] = float((batch.get(ACTION).abs() > 0.99).float().mean())
         return {**out, **timer.metrics()}
 
     def _epochs(self, batch: TensorDictBase) -> tuple[dict[str, float], int]:

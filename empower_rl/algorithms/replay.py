@@ -56,6 +56,7 @@ from torchrl.data.replay_buffers.checkpointers import StorageCheckpointerBase
 
 from empower_rl.algorithms.base import Algorithm
 from empower_rl.errors import ConfigError
+from empower_rl.keys import EXTRINSIC_REWARD, REWARD
 from empower_rl.timing import Timer
 
 #: when the reward networks train (module docstring); "sample" is today's schedule
@@ -171,8 +172,8 @@ class ReplayLearner(Algorithm):
         networks; without a pipeline the (relabelled) task reward is the reward."""
         if self.reward is not None:
             return self.reward(sample)
-        if ("next", "extrinsic_reward") in sample.keys(True):
-            sample.set(("next", "reward"), sample.get(("next", "extrinsic_reward")).clone())
+        if ("next", EXTRINSIC_REWARD) in sample.keys(True):
+            sample.set(("next", REWARD), sample.get(("next", EXTRINSIC_REWARD)).clone())
         return sample
 
     def sample(self, *, return_info: bool = False):

@@ -21,6 +21,7 @@ from torchrl.objectives import SACLoss, SoftUpdate
 
 from empower_rl.algorithms.replay import FilledRows, ReplayLearner, RewardTrain
 from empower_rl.constraints import NUMBER, Discount, Layers, NonNegativeInt, Positive, PositiveInt, Rule
+from empower_rl.keys import ACTION, OBSERVATION
 from empower_rl.nets import in_features, tanh_normal_actor
 
 #: the entropy the temperature steers towards: a number, or auto (-dim(action))
@@ -61,7 +62,7 @@ class SAC(ReplayLearner):
         *,
         observation_spec: Composite,
         action_spec: TensorSpec,
-        policy_keys: Sequence[str] = ("observation",),
+        policy_keys: Sequence[str] = (OBSERVATION,),
         reward=None,
         env: Mapping[str, Any] | None = None,
         hidden: Layers = (256, 256),
@@ -91,7 +92,7 @@ class SAC(ReplayLearner):
                                         activation=nn.ReLU, device=device)
         self.qvalue = ValueOperator(
             MLP(in_features=n_in + n_act, out_features=1, num_cells=list(hidden), activation_class=nn.ReLU),
-            in_keys=[*keys, "action"],
+            in_keys=[*keys, ACTION],
         ).to(device)
         self.loss = SACLoss(self.policy, self.qvalue, num_qvalue_nets=2, loss_function="l2",
                             alpha_init=alpha_init, target_entropy=target_entropy, action_spec=action_spec)

@@ -26,6 +26,7 @@ from torchrl.data import Composite, Unbounded
 from torchrl.envs import Transform
 
 from empower_rl.guards import NonFiniteError
+from empower_rl.keys import INTRINSIC
 
 
 class RewardError(NonFiniteError):
@@ -73,7 +74,7 @@ class IntrinsicReward(Transform, abc.ABC):
 
     @property
     def out_key(self) -> tuple[str, str]:
-        return ("intrinsic", self.name)
+        return (INTRINSIC, self.name)
 
     # -- the one reward computation ---------------------------------------------------
     @abc.abstractmethod
@@ -131,7 +132,7 @@ class IntrinsicReward(Transform, abc.ABC):
 
             self._replay = ReplayBuffer(storage=LazyTensorStorage(self.replay_frames, device=flat.device or "cpu"),
                                         batch_size=size)
-        self._replay.extend(flat.exclude(("next", "intrinsic")))
+        self._replay.extend(flat.exclude(("next", INTRINSIC)))
         for _ in range(self.epochs * -(-flat.numel() // size)):
             yield self._replay.sample()
 

@@ -27,9 +27,9 @@ from torchrl.envs import TensorDictPrimer
 from torchrl.modules import MLP
 
 from empower_rl.constraints import AtLeast, Layers, Positive, PositiveInt, check_arguments
+from empower_rl.keys import OBSERVATION, SKILL
 from empower_rl.rewards.base import IntrinsicReward, MissingKeyError, require_key
 
-SKILL = "skill"
 PRIMER = "empower_rl.rewards.diayn.skill_primer"
 #: K, the number of skills: a discriminator needs two to tell apart
 Skills = Annotated[int, AtLeast(2, "skills")]
@@ -121,7 +121,7 @@ class DIAYNReward(IntrinsicReward):
         observation_spec: Composite,
         action_spec: TensorSpec | None = None,
         skills: Skills | None = None,
-        input_keys: Sequence[str] = ("observation",),
+        input_keys: Sequence[str] = (OBSERVATION,),
         hidden: Layers = (256, 256),
         lr: Positive = 3e-4,
         epochs: PositiveInt = 1,

@@ -14,8 +14,9 @@ from torch import nn
 from torchrl.data import Composite, TensorSpec
 
 from empower_rl.constraints import AtLeast, Layers, Positive, PositiveInt, check_arguments
+from empower_rl.keys import OBJECT_STATE
 from empower_rl.rewards.base import IntrinsicReward, require_key
-from empower_rl.rewards.icm import OBJECT_STATE, ForwardModel, transition
+from empower_rl.rewards.icm import ForwardModel, transition
 
 
 class DisagreementReward(IntrinsicReward):

@@ -29,8 +29,8 @@ from torchrl.modules import TanhNormal
 
 from empower_rl.constraints import NonNegativeInt, Positive, PositiveInt
 from empower_rl.envs import action_bounds
+from empower_rl.keys import ACTION, ACTION_LOG_PROB, LOC, OBJECT_STATE, OBSERVATION, SCALE
 from empower_rl.rewards.base import IntrinsicReward, require_key
-from empower_rl.rewards.icm import OBJECT_STATE
 
 
 class EmpowermentReward(IntrinsicReward):
@@ -72,7 +72,7 @@ class EmpowermentReward(IntrinsicReward):
         action_spec: TensorSpec,
         bound: Callable[..., torch.nn.Module],
         negatives: PositiveInt = 1,
-        state_keys: Sequence[str] = ("observation",),
+        state_keys: Sequence[str] = (OBSERVATION,),
         object_change: bool = False,
         lr: Positive = 1e-4,
         epochs: PositiveInt = 1,
@@ -94,7 +94,7 @@ class EmpowermentReward(IntrinsicReward):
 
     # (x, y, z) = (a_t, s^ex_{t+1}, s_t), flattened to [N, d]
     def _xyz(self, td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        x = td.get("action").reshape(-1, self.action_dim)
+        x = td.get(ACTION).reshape(-1, self.action_dim)
         y = td.get(("next", OBJECT_STATE))
         if self.object_change:
             y = y - td.get(OBJECT_STATE)
@@ -102,16 +102,16 @@ class EmpowermentReward(IntrinsicReward):
         return x, y.reshape(-1, y.shape[-1]), z.reshape(-1, z.shape[-1])
 
     def _log_pi(self, td: TensorDictBase) -> torch.Tensor:
-        if "action_log_prob" in td.keys():
-            return td.get("action_log_prob").reshape(-1)
+        if ACTION_LOG_PROB in td.keys():
+            return td.get(ACTION_LOG_PROB).reshape(-1)
         uniform = -torch.log(self.high - self.low).sum()
         return uniform.expand(td.numel())
 
     def _policy_samples(self, td: TensorDictBase) -> torch.Tensor:
         """ã ~ π(· | s_t): ``[negatives, N, A]``."""
         n = td.numel()
-        if "loc" in td.keys() and "scale" in td.keys():
-            dist = TanhNormal(td.get("loc").reshape(n, -1), td.get("scale").reshape(n, -1),
+        if LOC in td.keys() and SCALE in td.keys():
+            dist = TanhNormal(td.get(LOC).reshape(n, -1), td.get(SCALE).reshape(n, -1),
                               low=self.low, high=self.high)
             return dist.sample((self.negatives,))
         u = torch.rand(self.negatives, n, self.action_dim, device=self.low.device)

@@ -16,10 +16,9 @@ from torchrl.data import Composite, TensorSpec
 from torchrl.modules import MLP
 
 from empower_rl.constraints import Layers, Positive, PositiveInt
+from empower_rl.keys import ACTION, OBJECT_STATE
 from empower_rl.nets import zero_output_layer
 from empower_rl.rewards.base import IntrinsicReward, require_key
-
-OBJECT_STATE = "object_state"
 
 
 class ForwardModel(nn.Module):
@@ -50,7 +49,7 @@ class ForwardModel(nn.Module):
 
 def transition(td: TensorDictBase, key: str = OBJECT_STATE) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """(s^ex_t, a_t, s^ex_{t+1}) of a batch of transitions ``[*B]``."""
-    return td.get(key), td.get("action"), td.get(("next", key))
+    return td.get(key), td.get(ACTION), td.get(("next", key))
 
 
 class ICMReward(IntrinsicReward):

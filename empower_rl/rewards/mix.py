@@ -48,6 +48,7 @@ from torchrl.data import Composite, Unbounded
 from torchrl.envs import Transform
 
 from empower_rl.constraints import AtLeast, Finite, NonNegative, Positive, check_arguments
+from empower_rl.keys import EXTRINSIC_REWARD, INTRINSIC, INTRINSIC_REWARD, NORM, REWARD, W_ICM
 from empower_rl.moments import RunningMoments
 
 #: ``norm_window``: how many values the running moments pool at most
@@ -128,29 +129,29 @@ class RewardMix(Transform):
         self.update_stats = False
 
     def _mix(self, next_td: TensorDictBase) -> TensorDictBase:
-        if "extrinsic_reward" in next_td.keys():
-            extrinsic = next_td.get("extrinsic_reward")
+        if EXTRINSIC_REWARD in next_td.keys():
+            extrinsic = next_td.get(EXTRINSIC_REWARD)
         else:
-            extrinsic = next_td.get("reward")
-            next_td.set("extrinsic_reward", extrinsic.clone())
+            extrinsic = next_td.get(REWARD)
+            next_td.set(EXTRINSIC_REWARD, extrinsic.clone())
         intrinsic = torch.zeros_like(extrinsic)
         weights = self._weights(next_td, extrinsic.shape)
         for name in self.names:
-            raw = next_td.get(("intrinsic", name)).reshape(extrinsic.shape)
+            raw = next_td.get((INTRINSIC, name)).reshape(extrinsic.shape)
             if self.update_stats:
                 self.norms[name].update(raw)
             value = self.norms[name](raw) if self.normalize else raw
-            next_td.set(("intrinsic", f"{name}_norm"), value.reshape(raw.shape[: next_td.ndim]))
+            next_td.set((INTRINSIC, name + NORM), value.reshape(raw.shape[: next_td.ndim]))
             intrinsic = intrinsic + weights[name] * value
-        next_td.set("intrinsic_reward", intrinsic)
-        next_td.set("reward", extrinsic + self.beta * intrinsic)
+        next_td.set(INTRINSIC_REWARD, intrinsic)
+        next_td.set(REWARD, extrinsic + self.beta * intrinsic)
         return next_td
 
     def _weights(self, next_td: TensorDictBase, shape: torch.Size) -> dict[str, torch.Tensor | float]:
         if self.adaptive is None:
             return self.weights
         icm, emp = self.adaptive["icm"], self.adaptive["empowerment"]
-        raw = next_td.get(("intrinsic", icm))
+        raw = next_td.get((INTRINSIC, icm))
         per_step = self.adaptive.get("average", "step") == "step"
         dims = tuple(range(raw.ndim - 1)) if raw.ndim >= 2 and per_step else tuple(range(raw.ndim))
         mean_icm = raw.mean(dim=dims, keepdim=True).expand_as(raw) if dims else raw
@@ -159,7 +160,7 @@ class RewardMix(Transform):
             w_icm = torch.ones_like(raw)
         else:
             w_icm = 0.5 * (1 - torch.tanh(self.adaptive.get("slope", 200.0) * (mean_icm - threshold)))
-        next_td.set(("intrinsic", "w_icm"), w_icm)
+        next_td.set((INTRINSIC, W_ICM), w_icm)
         return {**self.weights, icm: w_icm.reshape(shape), emp: (1 - w_icm).reshape(shape)}
 
     def _threshold(self, raw_icm: torch.Tensor) -> float | None:
@@ -196,23 +197,23 @@ class RewardMix(Transform):
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
         # observation entries exist at reset too, before any transition: zeros
         shape, device = tensordict_reset.shape, tensordict_reset.device
-        for key in ("extrinsic_reward", "intrinsic_reward"):
+        for key in (EXTRINSIC_REWARD, INTRINSIC_REWARD):
             tensordict_reset.set(key, torch.zeros((*shape, 1), device=device))
         for key in self._per_step_keys():
-            tensordict_reset.set(("intrinsic", key), torch.zeros(shape, device=device))
+            tensordict_reset.set((INTRINSIC, key), torch.zeros(shape, device=device))
         return tensordict_reset
 
     def _per_step_keys(self) -> list[str]:
-        return [f"{n}_norm" for n in self.names] + (["w_icm"] if self.adaptive else [])
+        return [n + NORM for n in self.names] + ([W_ICM] if self.adaptive else [])
 
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
         # observation entries, not reward entries: a second reward key would make
         # ``env.reward_key`` ambiguous (TORCHRL_NOTES, RNDTransform)
         shape, device = observation_spec.shape, observation_spec.device
-        for key in ("extrinsic_reward", "intrinsic_reward"):
+        for key in (EXTRINSIC_REWARD, INTRINSIC_REWARD):
             observation_spec[key] = Unbounded((*shape, 1), dtype=torch.float32, device=device)
         for name in self._per_step_keys():
-            observation_spec[("intrinsic", name)] = Unbounded(
+            observation_spec[(INTRINSIC, name)] = Unbounded(
                 observation_spec.shape, dtype=torch.float32, device=observation_spec.device
             )
         return observation_spec

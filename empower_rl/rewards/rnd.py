@@ -19,6 +19,7 @@ from torchrl.modules import MLP
 from torchrl.objectives import RNDLoss
 
 from empower_rl.constraints import Layers, Positive, PositiveInt
+from empower_rl.keys import OBSERVATION
 from empower_rl.rewards.base import IntrinsicReward, require_key
 
 
@@ -37,7 +38,7 @@ class RNDReward(IntrinsicReward):
         *,
         observation_spec: Composite,
         action_spec: TensorSpec,
-        key: str = "observation",
+        key: str = OBSERVATION,
         hidden: Layers = (256, 256),
         features: PositiveInt = 64,
         obs_clip: float = 5.0,
