@@ -3,7 +3,7 @@
 A constructor that a config's ``_target_`` names writes its constraints in its hints:
 ``lr: Positive``, ``members: Annotated[int, AtLeast(2, "members")]``,
 ``scale: Literal["state", "param"]``; a plain ``bool`` hint accepts true or false. The
-preflight (:func:`empower_rl.config.check_settings`) reads them off the signature
+preflight (:func:`empower_rl.validation.check_settings`) reads them off the signature
 (:func:`parameter_rules`) and refuses a bad value in one line before a run directory is
 written; :func:`check_arguments` applies the same rules where code calls the constructor.
 """
