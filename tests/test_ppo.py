@@ -54,7 +54,7 @@ def test_state_scale_depends_on_the_state():
 
 
 def test_unknown_scale_is_refused_with_the_key():
-    with pytest.raises(ValueError, match="algorithm.scale='wide'"):
+    with pytest.raises(ValueError, match="^scale=wide: choose one of state, param$"):  # its Literal's choices
         make_ppo(scale="wide")
 
 
