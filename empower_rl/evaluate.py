@@ -28,7 +28,7 @@ from torchrl.envs import EnvBase
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from empower_rl.envs import episode_steps, make_env
-from empower_rl.keys import ACTION, EPISODE_REWARD, OBJECT_STATE, SKILL
+from empower_rl.keys import EPISODE_REWARD, OBJECT_STATE, SKILL
 from empower_rl.rewards.diayn import PRIMER
 
 #: the info entries a per-skill evaluation reads (every task of the suite has them)
@@ -148,7 +148,7 @@ def render_episode(env_cfg: Mapping[str, Any], policy, *, seed: int, size: int, 
             td = TensorDict({k: torch.as_tensor(np.asarray(obs[k]), dtype=torch.float32)[None] for k in keys}
                             | fixed, [1])
             with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-                action = policy(td)[ACTION][0].cpu().numpy()
+                action = policy(td)["action"][0].cpu().numpy()
             obs, reward, terminated, truncated, info = env.step(action)
             total += float(reward)
             done = terminated or truncated
