@@ -28,14 +28,12 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-#: the tasks the batched backend steps (the others run on ``backend: gymnasium``)
-BATCHED_TASKS = (
-    "EmpowerRL/FetchBox-v0",
-    "EmpowerRL/FetchCylinder-v0",
-    "EmpowerRL/FetchSphere-v0",
-    "EmpowerRL/FetchPickAndPlace-v0",
-    "EmpowerRL/PR2Box-v0",
-)
+from empower_rl.keys import ACTION, REWARD
+from envs.registry import TASKS
+
+#: the tasks the batched backend steps: those whose class is a BatchedTask (the others run on
+#: ``backend: gymnasium``)
+BATCHED_TASKS = tuple(task.id for task in TASKS.values() if task.batched)
 
 
 def info_spec(key: str, batch: tuple[int, ...] = (), device=None) -> Unbounded:
@@ -48,18 +46,16 @@ def info_spec(key: str, batch: tuple[int, ...] = (), device=None) -> Unbounded:
                      device=device)
 
 
-def check_task(task: str) -> None:
-    """Refuse, in one line, a task the batched backend does not step."""
+def check_task(task: str, *, name: str | None = None) -> None:
+    """Refuse, in one line, a task the batched backend does not step (``name``: its env's)."""
     if task not in BATCHED_TASKS:
         raise ValueError(
-            f"env.backend=batched: task {task!r} is not supported by the batched backend "
-            f"(it steps {', '.join(BATCHED_TASKS)}); use env.backend=gymnasium for it"
+            f"env.backend=batched: {f'{name} ({task})' if name else task} is not supported by the batched "
+            f"backend; use env.backend=gymnasium for it (it steps {', '.join(BATCHED_TASKS)})"
         )
 
 
 def _template(task: str, kwargs: Mapping[str, Any]):
-    from envs.registry import TASKS
-
     module, name = TASKS[task].entry_point.split(":")
     return getattr(importlib.import_module(module), name)(**dict(kwargs))
 
@@ -91,8 +87,6 @@ class BatchedEnv(EnvBase):
         device: str | torch.device = "cpu",
     ):
         check_task(task)
-        from envs.registry import TASKS
-
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.task = task
         self.num_envs = num_envs
@@ -188,7 +182,7 @@ class BatchedEnv(EnvBase):
         return out
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        action = tensordict.get("action").detach().cpu().numpy().astype(np.float64)
+        action = tensordict.get(ACTION).detach().cpu().numpy().astype(np.float64)
         if action.shape != (self.num_envs, *self._low.shape) or not np.all(np.isfinite(action)):
             raise ValueError(f"{self.task}: action has shape {action.shape} or non-finite values; "
                              f"expected finite values, shape {(self.num_envs, *self._low.shape)}")
@@ -198,7 +192,7 @@ class BatchedEnv(EnvBase):
         out, reward = self._outputs()
         truncated = torch.from_numpy(self.elapsed >= self.max_episode_steps).reshape(-1, 1)
         out.update({
-            "reward": torch.from_numpy(np.asarray(reward, dtype=np.float32)).reshape(-1, 1),
+            REWARD: torch.from_numpy(np.asarray(reward, dtype=np.float32)).reshape(-1, 1),
             "done": truncated.clone(),
             "terminated": torch.zeros_like(truncated),
             "truncated": truncated,

@@ -35,11 +35,15 @@ from torch import nn
 from torchrl.data import Composite, TensorSpec
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal
 
+from empower_rl.constraints import check_arguments
 from empower_rl.errors import ConfigError
+from empower_rl.keys import LOC, SCALE
 from empower_rl.moments import RunningMoments
 from empower_rl.spaces import action_bounds
 
 Activation = Literal["relu", "elu", "tanh", "silu"]
+#: the policy's TanhNormal scale: a second head of the state (state) or one log-std per action dim (param)
+Scale = Literal["state", "param"]
 
 _ACTIVATIONS: dict[str, type[nn.Module]] = {
     "relu": nn.ReLU,
@@ -194,7 +198,7 @@ def tanh_normal_actor(
     action_spec: TensorSpec,
     hidden: Sequence[int],
     activation: type[nn.Module] = nn.Tanh,
-    scale: Literal["state", "param"] = "state",
+    scale: Scale = "state",
     scale_init: float = 1.0,
     head_gain: float | None = None,
     first: Sequence[TensorDictModuleBase] = (),
@@ -210,8 +214,7 @@ def tanh_normal_actor(
     PyTorch's default. ``first``: modules run before the MLP (an :class:`InputNorm`).
     The actor records ``action_log_prob``, ``loc`` and ``scale`` (the empowerment bounds read them).
     """
-    if scale not in ("state", "param"):
-        raise ValueError(f"algorithm.scale={scale!r}: choose one of state, param")
+    check_arguments(tanh_normal_actor, scale=scale)
     n_act = action_spec.shape[-1]
     net = MLP(in_features=n_in, out_features=2 * n_act if scale == "state" else n_act,
               num_cells=list(hidden), activation_class=activation)
@@ -226,9 +229,9 @@ def tanh_normal_actor(
         TensorDictSequential(
             *first,
             TensorDictModule(net, in_keys=list(in_keys), out_keys=["policy_params"]),
-            TensorDictModule(head, in_keys=["policy_params"], out_keys=["loc", "scale"]),
+            TensorDictModule(head, in_keys=["policy_params"], out_keys=[LOC, SCALE]),
         ),
-        in_keys=["loc", "scale"], spec=action_spec, distribution_class=TanhNormal,
+        in_keys=[LOC, SCALE], spec=action_spec, distribution_class=TanhNormal,
         distribution_kwargs={"low": low.to(device), "high": high.to(device)}, return_log_prob=True,
     ).to(device)
 

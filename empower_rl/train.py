@@ -38,6 +38,7 @@ from empower_rl.errors import Interrupted, Stopped, WorkerDied
 from empower_rl.envs import make_collector
 from empower_rl.evaluate import Evaluator
 from empower_rl.guards import check_finite
+from empower_rl.keys import EPISODE_REWARD, EXTRINSIC_REWARD, INTRINSIC, INTRINSIC_REWARD
 from empower_rl.logging import RunLogger
 from empower_rl.stopping import StopSignals
 from empower_rl.timing import Timer, breakdown, pop_phases
@@ -242,15 +243,15 @@ def episode_metrics(batch: TensorDictBase, success_key: str | None) -> dict[str,
     """Extrinsic return and success of the episodes that ended in ``batch``."""
     nxt = batch.get("next")
     done = nxt.get("done").squeeze(-1)
-    metrics = {"reward/extrinsic": float(nxt.get("extrinsic_reward").mean()),
-               "reward/intrinsic": float(nxt.get("intrinsic_reward").mean())}
-    if "intrinsic" in nxt.keys():
-        for key, value in nxt.get("intrinsic").items():
+    metrics = {"reward/extrinsic": float(nxt.get(EXTRINSIC_REWARD).mean()),
+               "reward/intrinsic": float(nxt.get(INTRINSIC_REWARD).mean())}
+    if INTRINSIC in nxt.keys():
+        for key, value in nxt.get(INTRINSIC).items():
             metrics[f"reward/intrinsic/{key}"] = float(value.float().mean())
     # how much interaction data the empowerment network gets (contact, grasp, moved, lifted)
     metrics.update(manipulation_metrics(batch))
     if done.any():
-        metrics["train/episode_return"] = float(nxt.get("episode_reward")[done].mean())
+        metrics["train/episode_return"] = float(nxt.get(EPISODE_REWARD)[done].mean())
         metrics["train/episodes"] = float(done.sum())
         if success_key:
             metrics["train/success_rate"] = float(nxt.get(success_key)[done].float().mean())

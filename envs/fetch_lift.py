@@ -29,7 +29,7 @@ table, 4-D action (gripper displacement x, y, z and finger command, each in [-1,
 from __future__ import annotations
 
 import os
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import gymnasium_robotics
@@ -38,6 +38,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium_robotics.envs.fetch.fetch_env import MujocoFetchEnv
 
+from empower_rl.keys import EXTRINSIC_REWARD, OBJECT_STATE, OBSERVATION
 from envs import fetch_logic
 from envs.common import DEFAULT_OBJECT_ROTATION, OBJECT_STATE_DIMS, check_action, check_rotation
 from envs.fetch_logic import FetchTaskMixin
@@ -60,12 +61,14 @@ CAMERA_CONFIG = {
 class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
     """Fetch lifting one object from the table, with the paper's sparse lift reward.
 
-    Subclasses name the task and the object (``TASK_ID``, ``OBJECT_TYPE``, ``OBJECT_SIZE``
-    in MuJoCo's geom size convention, ``REST_HALF_HEIGHT``: the object centre's height
-    above the table when it rests) and the reward defaults.
+    Subclasses name the task (``TASK_ID``, ``MAX_EPISODE_STEPS``: what envs/registry.py
+    registers) and the object (``OBJECT_TYPE``, ``OBJECT_SIZE`` in MuJoCo's geom size
+    convention, ``REST_HALF_HEIGHT``: the object centre's height above the table when it
+    rests) and the reward defaults.
     """
 
-    TASK_ID: str = ""
+    TASK_ID: ClassVar[str]
+    MAX_EPISODE_STEPS: ClassVar[int]
     OBJECT_TYPE: mujoco.mjtGeom = mujoco.mjtGeom.mjGEOM_BOX
     OBJECT_SIZE: tuple[float, float, float] = (0.025, 0.025, 0.025)
     REST_HALF_HEIGHT: float = 0.025
@@ -130,8 +133,8 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
         obs = self._observe()
         self.observation_space = spaces.Dict(
             {
-                "observation": spaces.Box(-np.inf, np.inf, obs["observation"].shape, np.float64),
-                "object_state": spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIMS[object_rotation],), np.float64),
+                OBSERVATION: spaces.Box(-np.inf, np.inf, obs[OBSERVATION].shape, np.float64),
+                OBJECT_STATE: spaces.Box(-np.inf, np.inf, (OBJECT_STATE_DIMS[object_rotation],), np.float64),
             }
         )
 
@@ -182,11 +185,11 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
     def batch_outputs(self, r: np.ndarray, episode: dict[str, np.ndarray]):
         """Observations, lift reward and ``info`` for readings ``[N, width]``."""
         obs = {
-            "observation": fetch_logic.observation(r, self.dt),
-            "object_state": fetch_logic.object_state(r, self.dt, self.object_rotation),
+            OBSERVATION: fetch_logic.observation(r, self.dt),
+            OBJECT_STATE: fetch_logic.object_state(r, self.dt, self.object_rotation),
         }
         info = fetch_logic.lift_info(r, episode["rest_height"], **self.reward_params)
-        return obs, info["extrinsic_reward"], info
+        return obs, info[EXTRINSIC_REWARD], info
 
     @property
     def reward_params(self) -> dict[str, float]:

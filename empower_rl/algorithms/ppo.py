@@ -9,7 +9,7 @@ Policy and value networks are MLPs with (128, 64, 32) hidden units; gamma 0.99, 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any, Literal
+from typing import Any
 
 import torch
 from tensordict import TensorDictBase
@@ -21,7 +21,9 @@ from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
 from empower_rl.algorithms.base import Algorithm, StepMeans, loss_metrics
-from empower_rl.nets import InputNorm, in_features, tanh_normal_actor
+from empower_rl.constraints import Discount, Fraction, Layers, NonNegative, OpenFraction, Positive, PositiveInt
+from empower_rl.keys import ACTION, OBSERVATION, SCALE
+from empower_rl.nets import InputNorm, Scale, in_features, tanh_normal_actor
 from empower_rl.timing import Timer
 
 
@@ -78,23 +80,23 @@ class PPO(Algorithm):
         *,
         observation_spec: Composite,
         action_spec: TensorSpec,
-        policy_keys: Sequence[str] = ("observation",),
+        policy_keys: Sequence[str] = (OBSERVATION,),
         reward=None,
         env: Mapping[str, Any] | None = None,
-        hidden: Sequence[int] = (128, 64, 32),
-        lr: float = 2e-4,
-        gamma: float = 0.99,
-        lmbda: float = 0.95,
-        clip_epsilon: float = 0.2,
-        epochs: int = 10,
-        minibatch_size: int = 1000,
-        entropy_coeff: float = 1e-3,
-        critic_coeff: float = 0.5,
-        max_grad_norm: float = 1.0,
-        scale: Literal["state", "param"] = "state",
-        scale_init: float = 1.0,
+        hidden: Layers = (128, 64, 32),
+        lr: Positive = 2e-4,
+        gamma: Discount = 0.99,
+        lmbda: Fraction = 0.95,
+        clip_epsilon: OpenFraction = 0.2,
+        epochs: PositiveInt = 10,
+        minibatch_size: PositiveInt = 1000,
+        entropy_coeff: NonNegative = 1e-3,
+        critic_coeff: NonNegative = 0.5,
+        max_grad_norm: Positive = 1.0,
+        scale: Scale = "state",
+        scale_init: Positive = 1.0,
         obs_norm: bool = False,
-        policy_head_gain: float | None = None,
+        policy_head_gain: NonNegative | None = None,
         device: str | torch.device = "cpu",
     ) -> None:
         super().__init__(reward=reward, env=env)
@@ -138,9 +140,9 @@ class PPO(Algorithm):
             out = self.update_reward(batch, frames=frames)
         with timer("policy_update"):
             out.update(self._epochs(batch).means())
-        out["train/action_scale"] = float(batch.get("scale").mean()) if "scale" in batch.keys() else float("nan")
+        out["train/action_scale"] = float(batch.get(SCALE).mean()) if SCALE in batch.keys() else float("nan")
         # actions pinned at the bounds: a TanhNormal entropy estimate far below zero means this
-        out["train/action_saturated"] = float((batch.get("action").abs() > 0.99).float().mean())
+        out["train/action_saturated"] = float((batch.get(ACTION).abs() > 0.99).float().mean())
         return {**out, **timer.metrics()}
 
     def _epochs(self, batch: TensorDictBase) -> StepMeans:

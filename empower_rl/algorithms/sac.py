@@ -10,7 +10,7 @@ training on the samples are :class:`empower_rl.algorithms.replay.ReplayLearner`'
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Annotated, Any
 
 import torch
 from tensordict import TensorDictBase
@@ -21,7 +21,12 @@ from torchrl.objectives import SACLoss, SoftUpdate
 
 from empower_rl.algorithms.base import loss_metrics
 from empower_rl.algorithms.replay import FilledRows, ReplayLearner, RewardTrain
+from empower_rl.constraints import NUMBER, Discount, Layers, NonNegativeInt, Positive, PositiveInt, Rule
+from empower_rl.keys import ACTION, OBSERVATION
 from empower_rl.nets import in_features, tanh_normal_actor
+
+#: the entropy the temperature steers towards: a number, or auto (-dim(action))
+TargetEntropy = Annotated[float | str, Rule("auto or a finite number", lambda v: v == "auto" or NUMBER.accepts(v))]
 
 # metric name -> SACLoss output key
 _LOGGED = {"loss/actor": "loss_actor", "loss/qvalue": "loss_qvalue", "loss/alpha": "loss_alpha",
@@ -58,20 +63,20 @@ class SAC(ReplayLearner):
         *,
         observation_spec: Composite,
         action_spec: TensorSpec,
-        policy_keys: Sequence[str] = ("observation",),
+        policy_keys: Sequence[str] = (OBSERVATION,),
         reward=None,
         env: Mapping[str, Any] | None = None,
-        hidden: Sequence[int] = (256, 256),
-        lr: float = 3e-4,
-        gamma: float = 0.99,
-        tau: float = 0.005,
-        alpha_init: float = 1.0,
-        target_entropy: float | str = "auto",
-        batch_size: int = 256,
-        buffer_size: int = 1_000_000,
-        updates_per_frame: float = 0.25,
-        warmup_frames: int = 10_000,
-        reward_update_every: int = 1,
+        hidden: Layers = (256, 256),
+        lr: Positive = 3e-4,
+        gamma: Discount = 0.99,
+        tau: Discount = 0.005,
+        alpha_init: Positive = 1.0,
+        target_entropy: TargetEntropy = "auto",
+        batch_size: PositiveInt = 256,
+        buffer_size: PositiveInt = 1_000_000,
+        updates_per_frame: Positive = 0.25,
+        warmup_frames: NonNegativeInt = 10_000,
+        reward_update_every: PositiveInt = 1,
         reward_train: RewardTrain = "sample",
         device: str | torch.device = "cpu",
     ) -> None:
@@ -88,7 +93,7 @@ class SAC(ReplayLearner):
                                         activation=nn.ReLU, device=device)
         self.qvalue = ValueOperator(
             MLP(in_features=n_in + n_act, out_features=1, num_cells=list(hidden), activation_class=nn.ReLU),
-            in_keys=[*keys, "action"],
+            in_keys=[*keys, ACTION],
         ).to(device)
         self.loss = SACLoss(self.policy, self.qvalue, num_qvalue_nets=2, loss_function="l2",
                             alpha_init=alpha_init, target_entropy=target_entropy, action_spec=action_spec)

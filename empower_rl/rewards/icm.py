@@ -15,10 +15,10 @@ from torch import nn
 from torchrl.data import Composite, TensorSpec
 from torchrl.modules import MLP
 
+from empower_rl.constraints import Layers, Positive, PositiveInt
+from empower_rl.keys import ACTION, OBJECT_STATE
 from empower_rl.nets import zero_output_layer
 from empower_rl.rewards.base import IntrinsicReward, require_key
-
-OBJECT_STATE = "object_state"
 
 
 class ForwardModel(nn.Module):
@@ -49,7 +49,7 @@ class ForwardModel(nn.Module):
 
 def transition(td: TensorDictBase, key: str = OBJECT_STATE) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """(s^ex_t, a_t, s^ex_{t+1}) of a batch of transitions ``[*B]``."""
-    return td.get(key), td.get("action"), td.get(("next", key))
+    return td.get(key), td.get(ACTION), td.get(("next", key))
 
 
 class ICMReward(IntrinsicReward):
@@ -75,10 +75,10 @@ class ICMReward(IntrinsicReward):
         *,
         observation_spec: Composite,
         action_spec: TensorSpec,
-        hidden: Sequence[int] = (256,),
-        lr: float = 1e-3,
-        epochs: int = 1,
-        minibatch_size: int | None = None,
+        hidden: Layers = (256,),
+        lr: Positive = 1e-3,
+        epochs: PositiveInt = 1,
+        minibatch_size: PositiveInt | None = None,
         zero_init: bool = True,
         name: str | None = None,
     ) -> None:
