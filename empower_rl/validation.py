@@ -223,8 +223,23 @@ def check_env_transforms(cfg: DictConfig) -> None:
         except Exception:
             raise ConfigError(f"{where}._target_={node._target_}: no such transform (a TorchRL Transform class, "
                               "e.g. torchrl.envs.transforms.RenameTransform)") from None
-        if not (isinstance(target, type) and issubclass(target, Transform)):
-            raise ConfigError(f"{where}._target_={node._target_}: not a TorchRL Transform")
+        if not (isinstance(target, type) and issubclass(target, Transform)) and not _makes_transform(target, Transform):
+            raise ConfigError(f"{where}._target_={node._target_}: not a TorchRL Transform "
+                              "(a Transform class, or a function annotated to return one)")
+
+
+def _makes_transform(target: Any, transform: type) -> bool:
+    """Whether ``target`` is a function whose return annotation is a ``transform`` subclass
+    (a factory such as :func:`empower_rl.rewards.diayn.skill_primer`)."""
+    import typing
+
+    if isinstance(target, type) or not callable(target):
+        return False
+    try:
+        made = typing.get_type_hints(target).get("return")
+    except Exception:  # unresolvable hints: not a declared factory
+        return False
+    return isinstance(made, type) and issubclass(made, transform)
 
 
 def target_nodes(cfg: DictConfig | ListConfig, prefix: str = "") -> Iterator[tuple[str, DictConfig]]:

@@ -54,3 +54,13 @@ def test_a_bad_env_transform_gets_one_line(make_cfg, override, message):
     with pytest.raises(ConfigError, match=message) as err:
         validate(make_cfg(*TINY, override))
     assert "\n" not in str(err.value)
+
+
+def test_a_transform_factory_is_accepted_and_its_settings_checked(make_cfg):
+    """The fix that DIAYN's missing-key error names (``env.transforms=[{_target_:
+    ...skill_primer,skills:5}]``) passes the preflight; its own rule still refuses skills=1."""
+    primer = "env.transforms=[{_target_:empower_rl.rewards.diayn.skill_primer,skills:%d}]"
+    validate(make_cfg(*TINY, primer % 5))
+    with pytest.raises(ConfigError, match=r"env.transforms.0.skills=1: must be a number of skills >= 2") as err:
+        validate(make_cfg(*TINY, primer % 1))
+    assert "\n" not in str(err.value)
