@@ -60,37 +60,19 @@ class RunLogger:
         mode = "offline" if mode == "dryrun" else mode
         writes = ["CSV"]
         for backend in backends:
+            if backend not in BACKENDS:
+                raise ValueError(f"logger backend {backend!r}: choose from {', '.join(BACKENDS)}")
             if backend == "wandb" and mode == "disabled":
                 continue
-            if backend == "wandb":
-                from torchrl.record.loggers.wandb import WandbLogger
-
-                self.loggers.append(
-                    WandbLogger(
-                        exp_name=name,
-                        offline=False,  # torchrl's offline=True forces WANDB_MODE for the whole process
-                        mode=mode,
-                        id=wandb_run_id(run_dir),
-                        save_dir=str(run_dir),
-                        project=project,
-                        group=group,
-                        tags=list(tags),
-                        config=dict(config or {}),
-                        log_env_packages=False,
-                        **wandb_console(mode),
-                    )
-                )
-                writes.append(f"W&B {mode}")
-            elif backend == "tensorboard":
-                from torchrl.record.loggers.tensorboard import TensorboardLogger
-
-                self.loggers.append(TensorboardLogger(exp_name="tensorboard", log_dir=str(run_dir)))
-                writes.append("TensorBoard")
-            else:
-                raise ValueError(f"logger backend {backend!r}: choose from wandb, tensorboard")
+            logger, what = BACKENDS[backend](run_dir, mode=mode, name=name, project=project, group=group,
+                                             tags=tags, config=config)
+            self.loggers.append(logger)
+            writes.append(what)
         if config is not None:
             for logger in self.loggers:
-                if logger.__class__.__name__ != "WandbLogger":  # W&B got it in init
+                if logger.__class__.__name__ == "TensorboardLogger":  # scalars only: dotted keys
+                    logger.log_hparams(flat_scalars(config))
+                elif logger.__class__.__name__ != "WandbLogger":  # W&B got it in init
                     logger.log_hparams(dict(config))
         where = "continuing at frame {:,} in".format(start_frame) if start_frame else "writing to"
         print(f"{name}: {where} {shown_path(run_dir)} ({', '.join(writes)})", file=sys.stderr, flush=True)
@@ -140,6 +122,49 @@ class RunLogger:
         for logger in self.loggers:
             if logger.__class__.__name__ == "WandbLogger":
                 logger.experiment.finish()
+
+
+def flat_scalars(config: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``config`` as TensorBoard's hparams take it: nested keys dotted (``algorithm.lr``),
+    numbers, strings and booleans as they are, anything else (a list, None) as its text."""
+    out: dict[str, Any] = {}
+    for key, value in config.items():
+        if isinstance(value, Mapping):
+            out.update(flat_scalars(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value if isinstance(value, (bool, int, float, str)) else str(value)
+    return out
+
+
+def _wandb(run_dir: Path, *, mode: str, name: str, project: str, group: str | None,
+           tags: Sequence[str], config: Mapping[str, Any] | None) -> tuple[Logger, str]:
+    from torchrl.record.loggers.wandb import WandbLogger
+
+    logger = WandbLogger(
+        exp_name=name,
+        offline=False,  # torchrl's offline=True forces WANDB_MODE for the whole process
+        mode=mode,
+        id=wandb_run_id(run_dir),
+        save_dir=str(run_dir),
+        project=project,
+        group=group,
+        tags=list(tags),
+        config=dict(config or {}),
+        log_env_packages=False,
+        **wandb_console(mode),
+    )
+    return logger, f"W&B {mode}"
+
+
+def _tensorboard(run_dir: Path, **_: Any) -> tuple[Logger, str]:
+    from torchrl.record.loggers.tensorboard import TensorboardLogger
+
+    return TensorboardLogger(exp_name="tensorboard", log_dir=str(run_dir)), "TensorBoard"
+
+
+#: what ``logger.backends`` accepts besides CSV (always written), and the function that opens
+#: each: a new backend is its function and one entry here (the preflight reads this dict)
+BACKENDS = {"wandb": _wandb, "tensorboard": _tensorboard}
 
 
 def wandb_console(mode: str) -> dict[str, Any]:

@@ -19,11 +19,12 @@ from omegaconf.errors import OmegaConfBaseException
 from empower_rl.config_dir import CONF_DIR, config_dirs, config_groups
 from empower_rl.constraints import BOOL, NON_NEGATIVE_INT, POSITIVE, POSITIVE_INT, Rule, parameter_rules, rule_in
 from empower_rl.errors import ConfigError
+from empower_rl.logging import BACKENDS as LOGGING_BACKENDS
 from empower_rl.resume import check_resume
 
 
 LOGGER_MODES = ("offline", "online", "disabled")  # W&B's modes (logger.mode)
-LOGGER_BACKENDS = ("wandb", "tensorboard")  # what RunLogger writes besides CSV
+LOGGER_BACKENDS = tuple(LOGGING_BACKENDS)  # what RunLogger writes besides CSV (empower_rl.logging.BACKENDS)
 
 
 # The value rules of the settings outside any ``_target_`` node, by dotted key (fnmatch: ``*``

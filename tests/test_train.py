@@ -259,3 +259,17 @@ def test_smoke_takes_every_algorithm_with_its_own_small_settings(algorithm, tmp_
     changed = {k for k in full.algorithm if full.algorithm[k] != smoke.algorithm[k]}
     assert changed and set(smoke.algorithm) == set(full.algorithm), changed
     assert smoke.collector.total_frames < full.collector.total_frames
+
+
+def test_tensorboard_takes_the_nested_config_as_dotted_scalars(tmp_path):
+    """``logger=tensorboard`` opens with the run's nested config (TensorBoard's hparams take
+    scalars only: it raised ``ValueError`` at the start of every run before) and writes events."""
+    from empower_rl.logging import RunLogger, flat_scalars
+
+    config = {"algorithm": {"lr": 3e-4, "hidden": [64, 64], "clip": None}, "seed": 0, "env": {"name": "fetch_box"}}
+    assert flat_scalars(config) == {"algorithm.lr": 3e-4, "algorithm.hidden": "[64, 64]", "algorithm.clip": "None",
+                                    "seed": 0, "env.name": "fetch_box"}
+    logger = RunLogger(tmp_path, backends=["tensorboard"], config=config, total_frames=10, progress=False)
+    logger.log({"train/loss": 1.0}, step=5)
+    logger.close()
+    assert list((tmp_path / "tensorboard").rglob("events.out.tfevents.*")), "no TensorBoard events"
