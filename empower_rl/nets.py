@@ -41,16 +41,16 @@ from empower_rl.keys import LOC, SCALE
 from empower_rl.moments import RunningMoments
 from empower_rl.spaces import action_bounds
 
-Activation = Literal["relu", "elu", "tanh", "silu"]
-#: the policy's TanhNormal scale: a second head of the state (state) or one log-std per action dim (param)
-Scale = Literal["state", "param"]
-
 _ACTIVATIONS: dict[str, type[nn.Module]] = {
     "relu": nn.ReLU,
     "elu": nn.ELU,
     "tanh": nn.Tanh,
     "silu": nn.SiLU,
 }
+#: the names ``activation`` accepts: the keys above, read by the preflight as a Literal
+Activation = Literal[tuple(_ACTIVATIONS)]  # type: ignore[valid-type]
+#: the policy's TanhNormal scale: a second head of the state (state) or one log-std per action dim (param)
+Scale = Literal["state", "param"]
 
 
 def activation_class(name: Activation) -> type[nn.Module]:

@@ -31,6 +31,8 @@ from empower_rl.keys import OBSERVATION, SKILL
 from empower_rl.rewards.base import IntrinsicReward, MissingKeyError, require_key
 
 PRIMER = "empower_rl.rewards.diayn.skill_primer"
+#: the number of skills when neither the reward nor the primer names one
+DEFAULT_SKILLS = 5
 #: K, the number of skills: a discriminator needs two to tell apart
 Skills = Annotated[int, AtLeast(2, "skills")]
 
@@ -49,7 +51,7 @@ class _FixedSkills:
         return nn.functional.one_hot(index, self.skills).bool()
 
 
-def skill_primer(skills: Skills = 5, fixed: int | Sequence[int] | None = None) -> TensorDictPrimer:
+def skill_primer(skills: Skills = DEFAULT_SKILLS, fixed: int | Sequence[int] | None = None) -> TensorDictPrimer:
     """The env transform that draws a skill z ~ Uniform{0..K-1} at each reset of an env and
     keeps it (one-hot ``skill``, bool) through the episode; with ``fixed``, env i always runs
     skill ``fixed[i % len(fixed)]`` instead (one int: every env), for evaluation."""
@@ -79,7 +81,7 @@ def with_skills(env_cfg: Mapping[str, Any], reward_cfg: Mapping[str, Any] | None
              if getattr(get_class(c["_target_"]), "reads_skill", False)]
     if not nodes:
         return env_cfg, None
-    skills = {int(c.get("skills", 5)) for c in nodes}
+    skills = {int(DEFAULT_SKILLS if c.get("skills") is None else c["skills"]) for c in nodes}
     if len(skills) > 1:
         raise ValueError(f"reward: the skill components ask for {sorted(skills)} skills; give them one skills value")
     (k,) = skills
