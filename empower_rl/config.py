@@ -28,7 +28,6 @@ from empower_rl.hydra_cli import (
 from empower_rl.resume import RESUME_AUTO, check_resume, check_run_dir, check_sweep_dir, run_kind, sweep_job_dir
 from empower_rl.validation import (
     ENV_SETTINGS,
-    LOGGER_BACKENDS,
     LOGGER_MODES,
     RULES,
     _choice,
@@ -48,7 +47,7 @@ from empower_rl.validation import (
 )
 
 __all__ = [
-    "CONF_DIR", "ENV_SETTINGS", "LAUNCHER_EXTRAS", "LOGGER_BACKENDS", "LOGGER_MODES", "NUMBERED", "RESUME_AUTO",
+    "CONF_DIR", "ENV_SETTINGS", "LAUNCHER_EXTRAS", "LOGGER_MODES", "NUMBERED", "RESUME_AUTO",
     "RULES", "ConfigError", "Rule", "_choice", "check_backend", "check_device", "check_env_transforms",
     "check_group_choices", "check_launcher", "check_resume", "check_run_dir", "check_settings", "check_sweep_dir",
     "check_top_level", "check_values", "config_choice", "config_dirs", "config_groups", "group_options", "hydra_choices",

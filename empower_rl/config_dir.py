@@ -24,7 +24,7 @@ CONF_DIR = _conf_dir()
 def config_dirs(searchpath: Iterable[str] = (), conf_dir: Path = CONF_DIR) -> list[Path]:
     """``conf_dir`` and the directories ``hydra.searchpath`` adds to it (``file://<dir>``, a
     plain path, or ``pkg://<package>``): where a user keeps config groups and options of their
-    own (README, "Your own configs"). Entries that name no directory here are left out."""
+    own (README, "Runs and overrides"). Entries that name no directory here are left out."""
     import importlib.util
 
     dirs = [conf_dir]

@@ -17,7 +17,7 @@ that says where it came from. Three places check:
 The cost is one ``torch.isfinite(x).all()`` per key per env step or batch: ~1 ms for a
 3,000-frame batch of the Fetch keys, against seconds of collection and training.
 
-``train.py`` prints the error as one line and exits with :data:`EXIT_STATUS`; the run
+The command line (``app.main``) prints the error as one line and exits with :data:`EXIT_STATUS`; the run
 never saves a checkpoint after it, so the last good checkpoint stays the last one.
 """
 
@@ -32,7 +32,7 @@ from torchrl.envs import Transform
 
 from empower_rl.errors import EndsRun
 
-EXIT_STATUS = 3  # train.py's exit status for a run stopped by a non-finite value (2: bad input)
+EXIT_STATUS = 3  # the command line's exit status for a run stopped by a non-finite value (2: bad input)
 
 
 class NonFiniteError(RuntimeError, EndsRun):
@@ -72,8 +72,8 @@ class FiniteSteps(Transform):
     the run's).
 
     It lives where the env does, so in a collector worker the error ends that worker (its
-    traceback names the key); with ``collector.num_workers=1`` it reaches ``train.py``,
-    which prints it as one line.
+    traceback names the key); with ``collector.num_workers=1`` it reaches the command line
+    (``app.main``), which prints it as one line.
     """
 
     def __init__(self, task: str) -> None:

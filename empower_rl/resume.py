@@ -92,7 +92,7 @@ def check_sweep_dir(job: DictConfig, num: int) -> None:
 
 def sweep_job_dir(job: DictConfig, num: int) -> Path | None:
     """Where job ``num`` of a sweep writes: ``hydra.sweep.dir`` / ``hydra.sweep.subdir`` as
-    the job will resolve them (the job number, or the names :func:`sweep_subdir` gives); None
+    the job will resolve them (the job number, or the names :func:`empower_rl.hydra_cli.sweep_subdir` gives); None
     when that needs what only the launched job knows (e.g. ``${hydra.job.id}``)."""
     job = job.copy()
     with open_dict(job.hydra.job):

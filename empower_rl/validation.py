@@ -1,7 +1,7 @@
 """Checks of a composed config, run before anything is written to a run directory.
 
 Every failure is a :class:`ConfigError` whose message is one line naming the key and what
-is accepted; ``train.py`` prints it and exits with status 2. A ``_target_``'s settings are
+is accepted; the command line (``app.main``) prints it and exits with status 2 (``errors.ConfigError``). A ``_target_``'s settings are
 checked by its parameters' hints (:mod:`empower_rl.constraints`), the rest by :data:`RULES`.
 """
 
@@ -19,12 +19,10 @@ from omegaconf.errors import OmegaConfBaseException
 from empower_rl.config_dir import CONF_DIR, config_dirs, config_groups
 from empower_rl.constraints import BOOL, NON_NEGATIVE_INT, POSITIVE, POSITIVE_INT, Rule, parameter_rules, rule_in
 from empower_rl.errors import ConfigError
-from empower_rl.logging import BACKENDS as LOGGING_BACKENDS
 from empower_rl.resume import check_resume
 
 
 LOGGER_MODES = ("offline", "online", "disabled")  # W&B's modes (logger.mode)
-LOGGER_BACKENDS = tuple(LOGGING_BACKENDS)  # what RunLogger writes besides CSV (empower_rl.logging.BACKENDS)
 
 
 # The value rules of the settings outside any ``_target_`` node, by dotted key (fnmatch: ``*``
@@ -75,6 +73,7 @@ def validate(cfg: DictConfig) -> None:
         raise ConfigError(f"env.{unknown[0]}: not a setting of an env; an env takes {', '.join(ENV_SETTINGS)}")
     check_env_transforms(cfg)
     check_backend(cfg)
+    check_episode_steps(cfg)
     for path, _ in target_nodes(cfg):
         check_settings(cfg, path)
     check_values(cfg)
@@ -93,6 +92,8 @@ def validate(cfg: DictConfig) -> None:
             f"collector.total_frames={col.total_frames}: must be at least "
             f"collector.frames_per_batch={col.frames_per_batch}"
         )
+    from empower_rl.logging import BACKENDS as LOGGER_BACKENDS  # here: torch and torchrl only when checking
+
     unknown = [b for b in cfg.logger.backends if b not in LOGGER_BACKENDS]
     if unknown:
         raise ConfigError(f"logger.backends: no backend {unknown[0]}; choose from {', '.join(LOGGER_BACKENDS)} "
@@ -205,6 +206,25 @@ def check_backend(cfg: DictConfig) -> None:
         refuse(cfg.env, stagger=bool(OmegaConf.select(cfg, "collector.stagger")))
     except ValueError as err:
         raise ConfigError(str(err)) from None
+
+
+def check_episode_steps(cfg: DictConfig) -> None:
+    """``env.task`` names a task gymnasium knows (its module imported, for ``module:id``), and
+    ``env.max_episode_steps=null`` (the task's own length) one that registers a length: one
+    line before anything is written, not a traceback at the first env or the first evaluation."""
+    if "task" not in cfg.env:
+        return
+    import gymnasium as gym
+
+    from empower_rl.envs import episode_steps
+
+    try:  # imports the task's module and reads its registered spec
+        episode_steps({"task": cfg.env.task, "max_episode_steps": None})
+    except ValueError as err:  # no registered length: only a mistake where none is given
+        if cfg.env.get("max_episode_steps") is None:
+            raise ConfigError(str(err)) from None
+    except (gym.error.Error, ImportError) as err:
+        raise ConfigError(f"env.task={cfg.env.task}: {str(err).splitlines()[0]}") from None
 
 
 def check_env_transforms(cfg: DictConfig) -> None:

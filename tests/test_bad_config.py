@@ -38,6 +38,8 @@ TABLE = [
     (["experiment=figure9"], "experiment=figure9: no such experiment; choose one of"),
     (["reward.adaptive.average=env"], "reward.adaptive.average=env: choose one of step, batch"),
     (["env.backend=foo"], "env.backend=foo: choose one of gymnasium, batched"),
+    (["env.backend=gymnasium", "env.task=Nope-v0"], "env.task=Nope-v0: Environment `Nope` doesn't exist"),
+    (["env.backend=gymnasium", "env.task=nomod:X-v0"], "env.task=nomod:X-v0: No module named 'nomod'"),
     (["env=fetch_pick_place", "env.task=FetchPickAndPlace-v4", "env.backend=batched"],
      "env.backend=batched: fetch_pick_place (FetchPickAndPlace-v4) is not supported by the batched backend; use env.backend=gymnasium"),
     (["env.threads=0"], "env.threads=0: must be a positive integer"),

@@ -124,3 +124,19 @@ def test_env_picks_the_papers_bound_unless_the_command_line_does(make_cfg):
     assert make_cfg("env=pr2_box").bound._target_.endswith("VLBBound")
     assert make_cfg("env=fetch_box").bound._target_.endswith("JSDBound")
     assert make_cfg("env=pr2_box", "bound=kld").bound._target_.endswith("KLDBound")
+
+
+def test_a_task_without_a_registered_length_needs_max_episode_steps(make_cfg):
+    """``env.max_episode_steps=null`` means the task's registered length; a task that registers
+    none is refused in one line by the preflight, not at the run's first evaluation."""
+    import gymnasium as gym
+
+    from empower_rl.config import validate
+
+    task = "EmpowerRL-Test/NoLength-v0"
+    if task not in gym.registry:
+        gym.register(task, entry_point="envs.fetch_box:FetchBoxEnv", max_episode_steps=None)
+    base = ("env.backend=gymnasium", f"env.task={task}")
+    with pytest.raises(ConfigError, match=f"env.max_episode_steps=null: {task} has no registered episode length; give one"):
+        validate(make_cfg(*base, "env.max_episode_steps=null"))
+    validate(make_cfg(*base, "env.max_episode_steps=50"))

@@ -47,3 +47,17 @@ def test_a_checkpoint_of_an_older_module_layout_is_one_line(tiny_run, tmp_path):
     with pytest.raises(runs.RunError, match=r"the checkpoint's algorithm state does not fit this code's algorithm: keys 1 missing .*"
                        r"analyse it with the code it was trained with"):
         runs.load_run(run_dir)
+
+
+def test_a_run_without_an_intact_checkpoint_is_one_line(tiny_run, tmp_path):
+    """Both checkpoints damaged: the tools' loader says so in one line (RunError), not with
+    checkpoint.load's traceback, and without the older-code hint."""
+    run_dir = copy_run(tiny_run, tmp_path / "run")
+    for name in ("last.pt", "previous.pt"):
+        path = run_dir / "checkpoints" / name
+        if path.exists():
+            path.write_bytes(b"not a checkpoint")
+    with pytest.raises(runs.RunError) as err:
+        runs.load_run(run_dir)
+    assert "\n" not in str(err.value) and "checkpoint" in str(err.value)
+    assert "trained with" not in str(err.value)

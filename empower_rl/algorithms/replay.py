@@ -129,7 +129,7 @@ class ReplayLearner(Algorithm):
                  updates_per_frame: float = 0.25, warmup_frames: int = 0, reward_update_every: int = 1,
                  reward_train: RewardTrain = "sample", device: str | torch.device = "cpu") -> None:
         super().__init__(reward=reward, env=env)
-        if reward_train not in REWARD_TRAIN:  # train.py refuses it earlier (config.check_settings)
+        if reward_train not in REWARD_TRAIN:  # the preflight refuses it earlier (validation.check_settings)
             raise ValueError(f"reward_train={reward_train!r}: choose one of {', '.join(REWARD_TRAIN)}")
         self.batch_size, self.updates_per_frame = batch_size, updates_per_frame
         self.warmup_frames, self.reward_update_every = warmup_frames, reward_update_every

@@ -149,7 +149,10 @@ def load_run(run_dir: Path, *, reward: bool = True) -> TrainedRun:
         raise RunError(f"{run_dir}: no such run directory")
     if checkpoint.existing(run_dir) is None:
         raise RunError(f"{run_dir}: no checkpoint (checkpoints/last.pt); train first, or name a run directory")
-    state = checkpoint.load(run_dir)
+    try:  # no intact checkpoint: checkpoint.load's one line
+        state = checkpoint.load(run_dir)
+    except ConfigError as err:
+        raise RunError(str(err)) from None
     cfg = OmegaConf.create(state["config"])
     try:  # a checkpoint of an older empower-rl: one line, not torch's key listing
         env_cfg, rewards, algorithm = build_pieces(cfg)

@@ -145,7 +145,7 @@ def train_command(overrides: list[str], run_dir: Path) -> list[str]:
 
 
 STARTUP_S = 600.0  # the most the soak waits for the run's first batch
-STOPPED = 128 + signal.SIGTERM  # the run's exit status after a stop signal (train.Stopped)
+STOPPED = 128 + signal.SIGTERM  # the run's exit status after a stop signal (errors.Stopped)
 
 
 def stop(proc: subprocess.Popen, *, grace_s: float = 120.0) -> int:
