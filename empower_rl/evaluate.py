@@ -156,10 +156,17 @@ def render_episode(env_cfg: Mapping[str, Any], policy, *, seed: int, size: int, 
 
 class Evaluator:
     """Runs ``episodes`` deterministic episodes on its own envs (built once, reseeded per call);
-    a skill run: ``episodes`` of each skill (:func:`skill_metrics` metrics too)."""
+    a skill run: ``episodes`` of each skill (:func:`skill_metrics` metrics too).
 
-    def __init__(self, env_cfg: Mapping[str, Any], *, episodes: int, seed: int) -> None:
-        self.env_cfg, self.episodes, self.seed = dict(env_cfg), episodes, seed
+    ``sampled``: also the same episodes (the same start states) with actions sampled from the
+    policy, as the collectors act, logged as ``eval/sampled/...``. Issue 26: at 500k frames the
+    screen's PPO policies lift with their noise (lift reward in training, success 0.05-0.12 at
+    episode ends) while their deterministic mean scores 0; this says which a run has learned.
+    The samples draw from a generator of their own (``torch.random.fork_rng``, seeded from
+    ``seed`` and the call), so training's random stream is the same with or without them."""
+
+    def __init__(self, env_cfg: Mapping[str, Any], *, episodes: int, seed: int, sampled: bool = False) -> None:
+        self.env_cfg, self.episodes, self.seed, self.sampled = dict(env_cfg), episodes, seed, bool(sampled)
         self.skills = skill_count(self.env_cfg)
         if self.skills is not None:
             self.env_cfg = fixed_skill_config(self.env_cfg, list(range(self.skills)))
@@ -167,14 +174,22 @@ class Evaluator:
         self.calls = 0
         self.table: list[dict[str, float]] | None = None  # the last call's per-skill rows
 
-    def rollout(self, policy) -> TensorDictBase:
-        """One deterministic episode per env: [envs, max_episode_steps]."""
+    def rollout(self, policy, *, exploration: ExplorationType = ExplorationType.DETERMINISTIC) -> TensorDictBase:
+        """One deterministic episode per env: [envs, max_episode_steps]; ``exploration=RANDOM``:
+        actions sampled, from the same start states as this call's deterministic episodes
+        (call it right after them)."""
         if self._env is None:
             self._env = make_env(self.env_cfg, num_envs=self.episodes * (self.skills or 1))
-        self._env.set_seed(self.seed + 10_000 * self.calls)  # fresh but reproducible episodes
-        self.calls += 1
+        sampled = exploration != ExplorationType.DETERMINISTIC
+        seed = self.seed + 10_000 * (self.calls - 1 if sampled else self.calls)  # fresh but reproducible episodes
+        self._env.set_seed(seed)
+        self.calls += 0 if sampled else 1
         steps = episode_steps(self.env_cfg)
-        with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+        if not sampled:
+            with set_exploration_type(exploration), torch.no_grad():
+                return self._env.rollout(steps, policy, break_when_any_done=False)
+        with set_exploration_type(exploration), torch.no_grad(), torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)  # inside the fork: the caller's generator is left as it was
             return self._env.rollout(steps, policy, break_when_any_done=False)
 
     def __call__(self, policy) -> dict[str, float]:
@@ -183,6 +198,10 @@ class Evaluator:
         if self.skills is not None:
             more, self.table = skill_metrics(rollout, self.skills)
             metrics.update(more)
+        if self.sampled:
+            drawn = rollout_metrics(self.rollout(policy, exploration=ExplorationType.RANDOM),
+                                    self.env_cfg.get("success_key"))
+            metrics.update({k.replace("eval/", "eval/sampled/", 1): v for k, v in drawn.items()})
         return metrics
 
     def videos(self, policy, out_dir: Path, *, frames: int, size: int = 160) -> dict[str, Path]:

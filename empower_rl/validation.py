@@ -41,6 +41,7 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("evaluation.every_frames", POSITIVE_INT.or_null()),
     ("evaluation.episodes", POSITIVE_INT),
     ("evaluation.video", BOOL),
+    ("evaluation.sampled", BOOL),
     ("progress", BOOL),
     ("checkpoint_replay", BOOL),
 )

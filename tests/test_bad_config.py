@@ -99,6 +99,7 @@ TABLE = [
     (["algorithm.max_grad_norm=0"], "algorithm.max_grad_norm=0: must be a number > 0"),
     (["algorithm.policy_head_gain=-1"], "algorithm.policy_head_gain=-1: must be a number >= 0 or null"),
     (["algorithm.obs_norm=1"], "algorithm.obs_norm=1: must be true or false"),
+    (["evaluation.sampled=yes"], "evaluation.sampled=yes: must be true or false"),
     (["bound.glu_layers=-1"], "bound.glu_layers=-1: must be an integer >= 0"),
     (["bound.glu_gates=0"], "bound.glu_gates=0: must be a positive integer"),
     (["bound=vlb", "bound.log_std_bounds=[2,-5]"], "bound.log_std_bounds=[2, -5]: must be a pair [low, high] with low < high"),
