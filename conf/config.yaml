@@ -2,7 +2,8 @@
 #   python train.py reward=empowerment_icm env=pr2_box bound=vlb
 defaults:
   - algorithm: ppo
-  - reward: empowerment_icm   # the paper's method
+  - reward: empowerment_icm   # the paper's method as measured best here; its literal reading:
+                              # reward=empowerment_icm_paper (docs/results/screen_box.md)
   - bound: jsd            # used by the empowerment rewards only; an env may pick its own
   - env: fetch_box        # (env files override bound, so bound comes first)
   - logger: wandb         # CSV is always written; wandb runs offline

@@ -349,7 +349,25 @@ def config_choice(cfg: DictConfig, group: str, conf_dir: Path = CONF_DIR) -> str
     dirs = tuple(config_dirs(_searchpath(cfg), conf_dir))
     files = tuple((p, p.stat().st_mtime_ns) for d in dirs for p in sorted((d / group).glob("*.yaml")))
     fits = [option for option, identity in _identities(dirs, group, files).items() if identity == want]
+    if len(fits) > 1:  # options of the same _target_s (empowerment_icm, empowerment_icm_paper): the
+        # one whose settings agree with the node's in the most places, if one agrees in more than the rest
+        agree = {option: _agreement(_option(dirs, group, option), node) for option in fits}
+        best = max(agree.values())
+        fits = [option for option, n in agree.items() if n == best]
     return fits[0] if len(fits) == 1 else None
+
+
+def _agreement(option: DictConfig, node: DictConfig) -> int:
+    """How many of ``option``'s leaf settings ``node`` has with the same value (unresolved)."""
+    def leaves(tree, prefix=()):
+        if isinstance(tree, dict):
+            for k, v in tree.items():
+                yield from leaves(v, (*prefix, k))
+        else:
+            yield prefix, tree
+
+    have = dict(leaves(OmegaConf.to_container(node, resolve=False)))
+    return sum(have.get(k, object()) == v for k, v in leaves(OmegaConf.to_container(option, resolve=False)))
 
 
 @functools.lru_cache(maxsize=64)

@@ -120,7 +120,9 @@ def test_reward_pipeline_on_the_env_path_and_the_batch_path(make_cfg, default_en
     # named losses, and the adaptive switch's threshold where there is one
     assert all(k.startswith("loss/") or k == "reward/threshold" for k in metrics), metrics
     assert all(torch.isfinite(torch.tensor(v)) for v in metrics.values()), metrics
-    assert ("reward/threshold" in metrics) == bool(cfg.reward.adaptive), metrics
+    # (a calibrating switch has none until its calibration batches are in: one batch here)
+    constant = bool(cfg.reward.adaptive) and not cfg.reward.adaptive.get("calibrate")
+    assert ("reward/threshold" in metrics) == constant, metrics
     for component in reward_module.components:  # each reports its loss and took an optimizer step
         assert any(k.startswith(f"loss/{component.name}") for k in metrics), (component.name, metrics)
         assert component.optimizer().state, component.name

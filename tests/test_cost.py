@@ -51,7 +51,7 @@ def test_makespan_starts_jobs_in_launch_order_on_the_slot_that_frees_first():
 
 def test_jobs_of_a_figure_are_its_sweep_with_the_overrides():
     jobs = cost.experiment_jobs("fig4_offpolicy", ["seed=range(2)", "collector.total_frames=90000"])
-    assert [j.kind for j in jobs] == ["fetch_sphere/ppo/empowerment_icm"] * 2 + ["fetch_sphere/sac/empowerment_icm"] * 2
+    assert [j.kind for j in jobs] == ["fetch_sphere/ppo/empowerment_icm_paper"] * 2 + ["fetch_sphere/sac/empowerment_icm_paper"] * 2
     assert {j.frames for j in jobs} == {90000} and {j.batch for j in jobs} == {3000}
     assert jobs[0].layout == "60 envs x 2 workers, 3,000-frame batches"
     assert [j.warmup for j in jobs] == [0, 0, 10000, 10000]  # SAC's warmup_frames
@@ -109,14 +109,14 @@ def test_table_has_the_hand_computed_hours(tmp_path, capsys):
     text = (tmp_path / "cost.md").read_text()
     assert "| fig4_offpolicy | 4 | 360,000 | 1,440,000 | 2.2 | 4.4 | 2.2 | 1.0 | 1 |" in text
     assert "Slurm attempts per job (238 min)" in text
-    assert "| fetch_sphere/sac/empowerment_icm | 60 envs x 2 workers, 3,000-frame batches | 100 | --rate */sac/* |" in text
+    assert "| fetch_sphere/sac/empowerment_icm_paper | 60 envs x 2 workers, 3,000-frame batches | 100 | --rate */sac/* |" in text
     # two figures: a total row; a kind with no rate is a ? and is named on stderr
     out, err = cost_tool(capsys, "--experiments", "fig4_offpolicy,fig3d_pr2", "--rate", "*/ppo/*=1000",
                          "--parallel", "1", "--", "seed=range(2)", "collector.total_frames=360000")
     assert "| fig3d_pr2 | 6 | 360,000 | 2,160,000 | 36 min | 1.2 | 36 min | 36 min | 1 |" in out
     assert "| fig4_offpolicy | 4 | 360,000 | 1,440,000 | ? |" in out
     assert "| **all** | 10 |  | 3,600,000 | ? |" in out
-    assert "no rate for fetch_sphere/sac/empowerment_icm (60 envs x 2 workers, 3,000-frame batches): pass" in err
+    assert "no rate for fetch_sphere/sac/empowerment_icm_paper (60 envs x 2 workers, 3,000-frame batches): pass" in err
     # a long job needs several attempts: 5M frames at 100 frames/s is 13.9 h, 238 min an attempt
     out, _ = cost_tool(capsys, "--experiments", "fig4_offpolicy", "--rate", "*=100", "--", "seed=0", "algorithm=sac")
     assert "| fig4_offpolicy | 1 | 5,000,000 | 5,000,000 | 13.9 | 27.8 | 13.9 | 13.9 | 4 |" in out, out
@@ -126,14 +126,14 @@ def test_with_no_rate_of_its_own_a_sweep_is_priced_at_the_committed_rates(capsys
     """No --rate, --runs or --measure: the rates committed in docs/results/cost_paper.md, said
     where they come from, no ? cell; that page's own table comes out again."""
     committed = cost.committed_rates()
-    assert len(committed) == 18 and committed[("fetch_sphere/sac/empowerment_icm",
+    assert len(committed) == 19 and committed[("fetch_sphere/sac/empowerment_icm_paper",
                                                "60 envs x 2 workers, 3,000-frame batches")].fps == 83
     out, err = cost_tool(capsys, "--experiments", "fig3a_box,fig4_offpolicy")
     page = (ROOT / "docs" / "results" / "cost_paper.md").read_text()
     for figure in ("fig3a_box", "fig4_offpolicy"):
         row = next(line for line in out.splitlines() if line.startswith(f"| {figure} |"))
         assert row in page and "?" not in row, row
-    assert "| fetch_sphere/sac/empowerment_icm | 60 envs x 2 workers, 3,000-frame batches | 83 | " \
+    assert "| fetch_sphere/sac/empowerment_icm_paper | 60 envs x 2 workers, 3,000-frame batches | 83 | " \
            "docs/results/cost_paper.md (measured on our 2 cores, 9,000 frames) |" in out
     assert err.strip() == ("rates: the ones measured for this repository on 2 cores and committed in "
                                    "docs/results/cost_paper.md (docs/results/cost.md: how); pass --rate, --runs or "

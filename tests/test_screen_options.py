@@ -162,3 +162,26 @@ def test_a_replayed_critic_trains_as_many_steps_on_its_last_transitions():
     drawn = torch.cat(seen)
     assert set(drawn.tolist()) <= {2.0, 3.0} and (drawn == 2.0).any()  # the last 50 only, older ones too
     assert len(emp._replay) == 50
+
+
+def test_the_default_job_is_the_screens_best_arm_and_the_papers_reading_is_one_override_away(make_cfg):
+    """issue 26: the default moved to preset=cal_batch_critic (docs/results/screen_box.md);
+    reward=empowerment_icm_paper and preset=paper are the paper's method as it reads, and every
+    screened preset composes as it did when it was measured (they build on the paper's reading)."""
+    from omegaconf import OmegaConf
+
+    def run_settings(*overrides):
+        cfg = make_cfg(*overrides)
+        return OmegaConf.to_container(OmegaConf.masked_copy(cfg, ["reward", "algorithm", "collector", "env", "bound"]))
+
+    assert run_settings() == run_settings("preset=cal_batch_critic")
+    paper = run_settings("reward=empowerment_icm_paper")
+    assert paper == run_settings("preset=paper")
+    assert paper["reward"]["adaptive"] | {} == {"icm": "icm", "empowerment": "empowerment", "threshold": 0.12,
+                                               "slope": 200.0, "average": "step", "calibrate": None, "factor": 4.0}
+    emp = paper["reward"]["components"]["empowerment"]
+    assert (emp["epochs"], emp["negatives"], emp["lr"]) == (1, 1, 3.0e-4)
+    # the preset chain still starts from the paper's reading: cal_batch is paper + calibration + batch
+    cal_batch = run_settings("preset=cal_batch")
+    assert cal_batch["reward"]["components"] == paper["reward"]["components"]
+    assert cal_batch["reward"]["adaptive"] == paper["reward"]["adaptive"] | {"average": "batch", "calibrate": 20}

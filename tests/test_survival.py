@@ -506,6 +506,8 @@ def test_wandb_group_is_one_curve_and_the_name_carries_a_used_bound():
     ("env=pr2_box", "reward=empowerment"),  # the env picks the bound
     ("method=her",),
     ("experiment=fig4_offpolicy",),
+    ("reward=empowerment_icm_paper", "seed=1"),  # the same _target_s as the default's reward
+    ("seed=1",),
 ], ids=lambda o: " ".join(o))
 def test_a_run_composed_without_hydras_runtime_is_named_by_its_config(overrides):
     """``compose()`` without ``return_hydra_config`` (the tools: ``python -m

@@ -11,6 +11,6 @@ defaults:
   - _self_
 hydra:
   sweeper:
-    params:   # merged into fig3b_cylinder's: its seeds, one reward, one switch (run dirs empowerment_icm-batch-s0 ...)
-      reward: empowerment_icm
+    params:   # merged into fig3b_cylinder's: its seeds, one reward, one switch (run dirs empowerment_icm_paper-batch-s0 ...)
+      reward: empowerment_icm_paper   # the paper's reading (as these runs were made), with the batch switch
       reward.adaptive.average: batch

@@ -9,7 +9,8 @@
 # key set here would be refused by the other algorithm. collector.total_frames is the one
 # budget knob (frames per job); the paper gives no run length, 5M is our choice.
 defaults:
-  - override /reward: empowerment_icm
+  - override /reward: empowerment_icm_paper   # the paper's reading: reward=empowerment_icm was chosen on PPO
+                                           # (its critic's 4 epochs are 4 passes over every replay sample here)
   - override /env: fetch_sphere
 collector:
   total_frames: 5000000

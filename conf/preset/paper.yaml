@@ -3,7 +3,7 @@
 # averaged over the envs at each time step, threshold 0.12, on the jump-free object_state
 # (rotation matrix columns; preset=paper_euler keeps the Euler angles as well).
 defaults:
-  - override /reward: empowerment_icm
+  - override /reward: empowerment_icm_paper
 reward:
   adaptive:
     average: step

@@ -1,15 +1,23 @@
-# The paper's method: empowerment and ICM, normalized, mixed by the adaptive weights
-# w_icm = 0.5 (1 - tanh(slope (mean_envs r_icm - threshold))), w_emp = 1 - w_icm; r = r^e + 0.01 r^i.
+# Empowerment+ICM as measured best here (issue 26; docs/results/screen_box.md): the paper's method
+# (reward=empowerment_icm_paper, its literal reading) with three changes the paper leaves open or
+# does not make, screened on the box (preset=cal_batch_critic: lift reward per step 0.283 over
+# 450k-500k frames, mean of 3 seeds, against 0.0125 for ICM and ~0.01 for the paper's reading):
+# - the switch reads ICM averaged over the whole batch, not per time step over the envs;
+# - its threshold is the run's own: 4 x the mean raw ICM of collected batches 11-20 (ICM alone until
+#   then), not the constant 0.12, which was set in other units (docs/results/screen_box.md);
+# - the critic trains harder: 4 epochs over each batch, 4 policy negatives per transition, and
+#   the paper's Adam lr 2e-4 (the paper's one epoch barely trains it; issue 26 item 5).
+# Any of them back: reward.adaptive.average=step, reward.adaptive.calibrate=null,
+# reward.components.empowerment.epochs=1 (...negatives=1, ...lr=3e-4); all of them: reward=empowerment_icm_paper.
 defaults:
-  - icm
-  - empowerment
+  - empowerment_icm_paper
   - _self_
 adaptive:
-  icm: icm
-  empowerment: empowerment
-  threshold: 0.12
-  slope: 200.0
-  average: step           # r_icm averaged over the envs at each time step (the paper); batch: over
-                          # the whole batch, a phase switch (docs/results/diagnosis.md section 5)
-  calibrate: null         # N: threshold = factor x the mean raw ICM of collected batches N/2+1..N,
-  factor: 4.0             # ICM alone until then (not the paper's; null: the constant threshold)
+  average: batch
+  calibrate: 20
+  factor: 4.0
+components:
+  empowerment:
+    epochs: 4
+    negatives: 4
+    lr: 2.0e-4
