@@ -544,8 +544,11 @@ def test_a_config_that_no_option_fits_names_no_choice(tmp_path):
     with initialize_config_dir(str(conf), version_base="1.3"):
         cfg = compose("config", overrides=["algorithm=sac", "+algorithm.extra=1"])
         ppo = compose("config", overrides=["algorithm=ppo_big"])
+        neither = compose("config", overrides=["algorithm=ppo_big", "algorithm.hidden=[64]"])
     assert config_choice(cfg, "algorithm", conf) == "sac" and config_choice(cfg, "experiment", conf) is None
-    assert config_choice(ppo, "algorithm", conf) is None  # ppo and ppo_big: the same class, either
+    # ppo and ppo_big: the same class; the one whose settings agree in more places, none on a tie
+    assert config_choice(ppo, "algorithm", conf) == "ppo_big"
+    assert config_choice(neither, "algorithm", conf) is None
     cfg.algorithm._target_ = "empower_rl.algorithms.base.Algorithm"
     assert config_choice(cfg, "algorithm", conf) is None
 
