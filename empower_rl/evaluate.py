@@ -16,6 +16,7 @@ effector, in metres, next to the same spread within a skill (episode to its skil
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 from collections.abc import Mapping
 from pathlib import Path
@@ -185,11 +186,11 @@ class Evaluator:
         self._env.set_seed(seed)
         self.calls += 0 if sampled else 1
         steps = episode_steps(self.env_cfg)
-        if not sampled:
-            with set_exploration_type(exploration), torch.no_grad():
-                return self._env.rollout(steps, policy, break_when_any_done=False)
-        with set_exploration_type(exploration), torch.no_grad(), torch.random.fork_rng(devices=[]):
-            torch.manual_seed(seed)  # inside the fork: the caller's generator is left as it was
+        # sampled actions draw inside a fork of torch's generator: the caller's is left as it was
+        own_generator = torch.random.fork_rng(devices=[]) if sampled else contextlib.nullcontext()
+        with set_exploration_type(exploration), torch.no_grad(), own_generator:
+            if sampled:
+                torch.manual_seed(seed)
             return self._env.rollout(steps, policy, break_when_any_done=False)
 
     def __call__(self, policy) -> dict[str, float]:
