@@ -10,6 +10,8 @@
 #       --stages 500000,1000000,1500000,2000000 --parallel 2 -- logger=csv progress=false
 #   python -m empower_rl.analysis.plot $HOME/runs/confirm_box --group-by preset --metric eval/success_rate \
 #       --metric reward/extrinsic --out confirm_box.png --table confirm_box.md --per-run
+#   python -m empower_rl.analysis.verdict $HOME/runs/confirm_box --candidates cal_batch_critic,cal_stagger \
+#       --baselines icm,disagreement --budget 2000000     # the claims, holds / does not hold (interim below 2M)
 defaults:
   - override /env: fetch_box
 collector:
