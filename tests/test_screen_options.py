@@ -177,7 +177,7 @@ def test_the_default_job_is_the_screens_best_arm_and_the_papers_reading_is_one_o
     assert run_settings() == run_settings("preset=cal_batch_critic")
     paper = run_settings("reward=empowerment_icm_paper")
     assert paper == run_settings("preset=paper")
-    assert paper["reward"]["adaptive"] | {} == {"icm": "icm", "empowerment": "empowerment", "threshold": 0.12,
+    assert paper["reward"]["adaptive"] == {"icm": "icm", "empowerment": "empowerment", "threshold": 0.12,
                                                "slope": 200.0, "average": "step", "calibrate": None, "factor": 4.0}
     emp = paper["reward"]["components"]["empowerment"]
     assert (emp["epochs"], emp["negatives"], emp["lr"]) == (1, 1, 3.0e-4)
