@@ -2,7 +2,7 @@
 
     python -m empower_rl.analysis.verdict ~/runs/confirm_box --candidates cal_batch_critic,cal_stagger \\
         --baselines icm,disagreement --budget 2000000
-    python -m empower_rl.analysis.verdict ~/runs/confirm_box ... --max-frames 500000   # an interim stage
+    python -m empower_rl.analysis.verdict ~/runs/confirm_box ... --at 500000   # an interim stage
 
 The rule is issue 26's (docs/results/screen_box.md, "Confirmation"), with its numbers as flags:
 
@@ -13,10 +13,15 @@ The rule is issue 26's (docs/results/screen_box.md, "Confirmation"), with its nu
    baseline's, and the 95 % percentile-bootstrap CI of (candidate mean - best baseline's mean) is
    above 0 (each method's seeds resampled on their own, 10,000 resamples, fixed rng seed).
 
-The chosen arm is the candidate with the higher mean evaluation success (ties: the higher lift
-reward per step over the last 10 % of frames); both claims are read for it, and shown for every
-candidate. Below ``--budget`` (runs cut with ``--max-frames``, or not yet there) each claim says
-``interim``: what the numbers say so far, not the verdict. Runs are grouped into methods as
+The chosen arm is the candidate with the higher mean evaluation success (ties, within
+float rounding: the higher lift reward per step over the last 10 % of frames; a method that never
+logged it loses a tie); both claims are read for it, and shown for every candidate. While any
+seed's evaluation read is below ``--budget`` (read ``--at`` an earlier stage, a run not yet
+there, or its evaluation not yet written) each claim says ``interim``: what the numbers say
+so far, not the verdict. Each run is read at its first evaluation at or past ``--at`` (default:
+the budget; the 2M stage ends with the evaluation at 2,001,000), its lift reward and grasp over
+the last 10 % of the frames up to it, so a run trained further is read at the budget too. With fewer than 2 seeds in a method there is no CI, and claim 2 does
+not hold. Runs are grouped into methods as
 ``analysis.plot`` groups them (``--group-by`` names the key; the confirmation's is ``preset``).
 """
 
@@ -36,6 +41,7 @@ from empower_rl.analysis.runs import Run
 SAMPLED = "eval/sampled/success_rate"
 GRASP = "train/grasp_fraction"
 RESAMPLES = 10_000
+TIE = 1e-9  # means closer than this are equal: float sums of the same rates in another order
 
 
 @dataclass
@@ -44,8 +50,7 @@ class Seed:
 
     method: str
     seed: str
-    frames: float  # the last frame it logged an evaluation at, by the cut (NaN: none)
-    trained: float  # the last frame it logged anything at, uncut: how far it has trained
+    frames: float  # the evaluation it is read at (NaN: none): where its readouts end
     success: float  # mean eval/success_rate over its last evaluations
     sampled: float  # the same of eval/sampled/success_rate (NaN when not logged)
     lift: float  # reward/extrinsic per step over its last 10 % of frames
@@ -62,16 +67,22 @@ def tail_mean(run: Run, metric: str, max_frames: float | None, *, last: int | No
     return float(values[-last:].mean() if last else values[frames >= 0.9 * frames[-1]].mean())
 
 
-def readouts(method: str, run: Run, max_frames: float | None, last: int) -> Seed:
-    s = plot.series(run, plot.EVAL, max_frames)
-    ends = [e[0][-1] for e in (plot.series(run, m) for m in (plot.EVAL, plot.LIFT)) if e is not None]
-    return Seed(method, str(run.select("seed")), float("nan") if s is None else float(s[0][-1]), max(ends, default=0.0),
-                tail_mean(run, plot.EVAL, max_frames, last=last), tail_mean(run, SAMPLED, max_frames, last=last),
-                tail_mean(run, plot.LIFT, max_frames), tail_mean(run, GRASP, max_frames))
+def readouts(method: str, run: Run, at: float, last: int) -> Seed:
+    """The run's readouts at its first evaluation at or past ``at`` (its last, short of it)."""
+    s = plot.series(run, plot.EVAL)
+    if s is None:
+        return Seed(method, str(run.select("seed")), *[float("nan")] * 5)
+    cut = float(s[0][np.argmax(s[0] >= at)] if (s[0] >= at).any() else s[0][-1])
+    return Seed(method, str(run.select("seed")), cut,
+                tail_mean(run, plot.EVAL, cut, last=last), tail_mean(run, SAMPLED, cut, last=last),
+                tail_mean(run, plot.LIFT, cut), tail_mean(run, GRASP, cut))
 
 
 def difference_ci(a: np.ndarray, b: np.ndarray, *, resamples: int = RESAMPLES, seed: int = 0) -> tuple[float, float]:
-    """95 % percentile-bootstrap CI of ``mean(a) - mean(b)``, each sample resampled on its own."""
+    """95 % percentile-bootstrap CI of ``mean(a) - mean(b)``, each sample resampled on its own;
+    NaN when either has fewer than 2 values (one seed's resamples are all the same: no interval)."""
+    if min(len(a), len(b)) < 2:
+        return float("nan"), float("nan")
     rng = np.random.default_rng(seed)
     da = a[rng.integers(0, len(a), (resamples, len(a)))].mean(axis=1)
     db = b[rng.integers(0, len(b), (resamples, len(b)))].mean(axis=1)
@@ -79,20 +90,28 @@ def difference_ci(a: np.ndarray, b: np.ndarray, *, resamples: int = RESAMPLES, s
     return float(lo), float(hi)
 
 
+def mean_lift(rs: Sequence[Seed]) -> float:
+    """The mean lift reward per step over the seeds that logged it; -inf when none did."""
+    lifts = [s.lift for s in rs if not np.isnan(s.lift)]
+    return float(np.mean(lifts)) if lifts else -np.inf
+
+
 def choose(seeds: dict[str, list[Seed]], candidates: Sequence[str]) -> str:
-    """The candidate with the higher mean evaluation success; ties: the higher lift reward."""
-    return max(candidates, key=lambda m: (np.mean([s.success for s in seeds[m]]),
-                                          np.nanmean([s.lift for s in seeds[m]])))
+    """The candidate with the higher mean evaluation success; ties (within ``TIE``): the higher
+    lift reward (:func:`mean_lift`), then the first named."""
+    means = {m: float(np.mean([s.success for s in seeds[m]])) for m in candidates}
+    top = max(means.values())
+    tied = [m for m in candidates if means[m] >= top - TIE]
+    return max(tied, key=lambda m: mean_lift(seeds[m]))
 
 
 def decide(seeds: dict[str, list[Seed]], candidates: Sequence[str], baselines: Sequence[str], *,
-           success: float, seeds_needed: int, budget: float, max_frames: float | None = None) -> list[str]:
+           success: float, seeds_needed: int, budget: float) -> list[str]:
     """The claims, one Markdown bullet each: per candidate (the chosen one first) whether it
-    lifts and whether it beats the best baseline; ``interim`` while a run is short of ``budget``
-    or the runs are cut (``max_frames``) below it."""
-    reached = min(s.trained for rs in seeds.values() for s in rs)
-    final = reached >= budget and (max_frames is None or max_frames >= budget)
-    at = reached if max_frames is None else min(reached, max_frames)
+    lifts and whether it beats the best baseline; ``interim`` while any seed's readouts end
+    (``Seed.frames``: its last evaluation by the cut) short of ``budget``."""
+    at = min(s.frames for rs in seeds.values() for s in rs)
+    final = at >= budget
     state = "" if final else f"interim at {at:,.0f} of {budget:,.0f} frames: "
     chosen = choose(seeds, candidates)
     means = {m: float(np.mean([s.success for s in seeds[m]])) for m in seeds}
@@ -107,12 +126,13 @@ def decide(seeds: dict[str, list[Seed]], candidates: Sequence[str], baselines: S
                    f"success >= {success:g} (needs {seeds_needed})")
         a, b = np.array([s.success for s in seeds[m]]), np.array([s.success for s in seeds[best]])
         lo, hi = difference_ci(a, b)
-        above = all(means[m] > means[x] for x in baselines)
-        beats = above and lo > 0
+        above = all(means[m] > means[x] + TIE for x in baselines)
+        beats = above and lo > 0  # False without a CI (NaN)
         word = ("holds" if beats else "does not hold") if final else ("so far met" if beats else "so far not met")
         vs = ", ".join(f"{x} {means[x]:.3g}" for x in baselines)
         out.append(f"- claim 2, {m} beats the baselines: {state}**{word}**: {means[m]:.3g} against {vs}; "
-                   f"{m} - {best} = {means[m] - means[best]:+.3g}, 95 % CI [{lo:+.3g}, {hi:+.3g}]")
+                   f"{m} - {best} = {means[m] - means[best]:+.3g}, "
+                   + ("no 95 % CI (a method with one seed)" if np.isnan(lo) else f"95 % CI [{lo:+.3g}, {hi:+.3g}]"))
     return out
 
 
@@ -135,7 +155,7 @@ def seed_table(seeds: dict[str, list[Seed]], last: int) -> str:
 
 
 def names(text: str, flag: str) -> list[str]:
-    items = [x.strip() for x in text.split(",") if x.strip()]
+    items = list(dict.fromkeys(x.strip() for x in text.split(",") if x.strip()))
     if not items:
         raise plot.PlotError(f"{flag} {text!r}: name one method or more, comma-separated")
     return items
@@ -149,7 +169,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--group-by", action="append", help="Hydra choice or config key naming the methods "
                         "(default: as analysis.plot finds it)")
     parser.add_argument("--budget", type=float, required=True, help="the frames the claims are decided at")
-    parser.add_argument("--max-frames", type=float, help="cut every run here (an interim stage)")
+    parser.add_argument("--allow-mixed", action="store_true", help="decide from runs of different figures "
+                        "(W&B groups, envs) together")
+    parser.add_argument("--at", type=float, help="read each run at its first evaluation at or past this many "
+                        "frames: an interim stage (default: --budget)")
     parser.add_argument("--success", type=float, default=0.5, help="evaluation success a seed must reach (0.5)")
     parser.add_argument("--seeds-needed", type=int, default=4, help="seeds that must reach it (4)")
     parser.add_argument("--last", type=int, default=plot.LAST_EVALS, help="evaluations averaged per seed (5)")
@@ -160,21 +183,28 @@ def main(argv: Sequence[str] | None = None) -> None:
             raise plot.PlotError(f"--candidates and --baselines share {', '.join(sorted(set(candidates) & set(baselines)))}")
         if not 0 <= args.success <= 1:
             raise plot.PlotError(f"--success {args.success}: a success rate, in [0, 1]")
+        if not args.budget > 0:
+            raise plot.PlotError(f"--budget {args.budget:g}: frames, above 0")
+        at = args.budget if args.at is None else args.at
+        if not 0 < at <= args.budget:
+            raise plot.PlotError(f"--at {at:g}: frames above 0, at most --budget ({args.budget:g}): "
+                                 "the claims are decided at the budget")
         if args.last < 1:
             raise plot.PlotError(f"--last {args.last}: at least 1 evaluation")
         runs = plot.load_runs(args.paths)
-        plot.check_one_figure(runs)
+        if not args.allow_mixed:
+            plot.check_one_figure(runs)
         methods = plot.group(runs, plot.method_keys(runs, args.group_by))
         for flag, wanted in (("--candidates", candidates), ("--baselines", baselines)):
             missing = [m for m in wanted if m not in methods]
             if missing:
                 raise plot.PlotError(f"{flag}: no method {', '.join(missing)}; methods: {', '.join(methods)}")
-        seeds = {m: [readouts(m, r, args.max_frames, args.last) for r in methods[m]] for m in (*candidates, *baselines)}
+        seeds = {m: [readouts(m, r, at, args.last) for r in methods[m]] for m in (*candidates, *baselines)}
         for m, rs in seeds.items():
             bare = [r.path.name for r, s in zip(methods[m], rs) if np.isnan(s.success)]
             if bare:
-                raise plot.PlotError(f"{m}: no {plot.EVAL} logged by {', '.join(bare)}"
-                                     + (f" by {args.max_frames:,.0f} frames" if args.max_frames else ""))
+                raise plot.PlotError(f"{m}: no {plot.EVAL} logged by {', '.join(bare)} (evaluation.every_frames "
+                                     "null, or not yet at its first evaluation)")
         if not 1 <= args.seeds_needed <= min(len(rs) for rs in seeds.values()):
             raise plot.PlotError(f"--seeds-needed {args.seeds_needed}: between 1 and the fewest seeds of a method "
                                  f"({min(len(rs) for rs in seeds.values())})")
@@ -188,7 +218,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         print("- note: the methods do not share seeds: " + "; ".join(
             f"{m} {', '.join(s.seed for s in rs)}" for m, rs in seeds.items()))
     print("\n".join(decide(seeds, candidates, baselines, success=args.success, seeds_needed=args.seeds_needed,
-                           budget=args.budget, max_frames=args.max_frames)))
+                           budget=args.budget)))
 
 
 if __name__ == "__main__":
