@@ -41,6 +41,32 @@ def test_status_of_a_sweep_not_started_runs_nothing(tmp_path, capsys):
     assert not root.exists()
 
 
+def test_status_gives_each_jobs_rate_and_the_hours_left_at_its_rates(tmp_path, capsys):
+    """Rates from each job's perf/batch_s (its first batch's start-up left out); a job not
+    started takes the median rate; hours add up job by job and divide by --parallel."""
+    root = tmp_path / "sweep"
+
+    def batches(name: str, rows: list[tuple[int, float]]) -> None:
+        csv = root / name / "csv" / "scalars" / "perf" / "batch_s.csv"
+        csv.parent.mkdir(parents=True)
+        csv.write_text("".join(f"{f},{s}\n" for f, s in rows))
+
+    batches("icm-s0", [(100_000, 2000.0), (200_000, 1000.0), (300_000, 1000.0)])  # 100 frames/s
+    batches("empowerment_icm-s0", [(100_000, 5.0), (200_000, 2000.0)])  # 50 frames/s
+    args = ["fig3a_box", "--root", str(root), "--stages", "500000,1000000", "--seeds", "0", "--status"]
+    assert staged.main([*args, "--parallel", "2"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].split()[1:] == ["0", "frames", "next", "stage", "500,000", "(300,000", "logged)", "100", "frames/s"]
+    assert lines[3].split()[-2:] == ["50", "frames/s"] and lines[0].split()[-1] == "500,000"  # none-s0: no rate
+    # stage 500k: none and disagreement 500k at the median 75 frames/s, icm 200k at 100, emp 300k at 50:
+    # 6,667 + 6,667 + 2,000 + 6,000 s = 5.93 h, over 2 jobs at once 3.0 h; to 1M: 49,667 s / 2 = 6.9 h
+    assert lines[4].startswith("stage 500,000: 0 of 4 jobs there, 1.50M frames to go, ~3.0 h; "
+                               "all stages: 3.50M frames, ~6.9 h at 2 job(s) at once"), lines[4]
+    assert "median 75 frames/s" in lines[4]
+    assert staged.main(args) == 0  # one job at a time: twice the hours
+    assert "~5.9 h; all stages: 3.50M frames, ~13.8 h at 1 job(s)" in capsys.readouterr().out
+
+
 @pytest.mark.slow
 @pytest.mark.cli  # each stage of each job is a python train.py process
 def test_stages_resume_each_job_in_place_and_a_rerun_skips_finished_ones(tmp_path, capsys):

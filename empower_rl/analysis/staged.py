@@ -15,7 +15,8 @@ whose checkpoint already holds the stage's frames is skipped (one line each).
 Each job's run directory is ``<root>/<values>-s<seed>`` (``reward=icm seed=0``: ``icm-s0``),
 a plain ``train.py`` run directory that ``analysis.plot`` reads. Jobs run under ``nice``.
 ``--parallel N`` runs up to N jobs of a stage side by side (a stage still ends before the next
-begins); ``--status`` prints each job's frames and the stage it is in, and runs nothing.
+begins); ``--status`` prints each job's frames, the stage it is in and its rate, and what is
+left with how long it takes at ``--parallel`` jobs at once, and runs nothing.
 """
 
 from __future__ import annotations
@@ -80,15 +81,76 @@ def run_stage(experiment: str, job: list[str], run_dir: Path, frames: int, extra
         return subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT)
 
 
-def status(jobs: list[list[str]], root: Path, stages: list[int]) -> list[str]:
+RATE_BATCHES = 20  # a job's rate: its last this many batches
+
+
+def progress(run_dir: Path) -> tuple[int, float | None]:
+    """The frames ``run_dir`` has logged (its latest batch: ahead of its checkpoint while it
+    trains or after it was killed) and its rate over its last :data:`RATE_BATCHES` batches, in
+    frames per second of wall time (``perf/batch_s``: evaluations and checkpoints included, and
+    whatever ran beside it); ``(0, None)`` before its first batch."""
+    from empower_rl.analysis.runs import scalars
+
+    rows = scalars(run_dir, "perf/batch_s")
+    if not rows:
+        return 0, None
+    recent = rows[-(RATE_BATCHES + 1):]
+    seconds = sum(s for _, s in recent[1:])
+    rate = (recent[-1][0] - recent[0][0]) / seconds if len(recent) > 1 and seconds > 0 else None
+    return rows[-1][0], rate
+
+
+def hours(h: float) -> str:
+    return f"{h * 60:.0f} min" if h < 1 else f"{h:.1f} h"
+
+
+def status(jobs: list[list[str]], root: Path, stages: list[int], parallel: int = 1) -> list[str]:
     """One line per job: its frames (from its checkpoint) and the first stage it has not
-    reached, or ``done``."""
-    lines = []
+    reached, or ``done``; for a job that has logged batches, the frames logged and its rate.
+    Then, once any job has a rate, the frames left in the current stage and in all of them
+    and the hours they take at ``parallel`` jobs at once (each job at its own rate; one not
+    started at the median rate of its method's seeds, else of all jobs)."""
+    lines, left = [], []
+    rates: dict[tuple[str, ...], list[float]] = {}
     for job in jobs:
         run_dir = root / job_name(job)
         done = frames_done(run_dir)  # 0 without a checkpoint (or without the directory)
+        logged, rate = progress(run_dir)
         todo = next((f for f in stages if done < f), None)
-        lines.append(f"{run_dir.name:<32} {done:>11,} frames  " + (f"next stage {todo:,}" if todo else "done"))
+        line = f"{run_dir.name:<32} {done:>11,} frames  " + (f"next stage {todo:,}" if todo else "done")
+        if todo and logged > done:
+            line += f"  ({logged:,} logged)"
+        if todo and rate:
+            line += f"  {rate:,.0f} frames/s"
+            rates.setdefault(tuple(job[:-1]), []).append(rate)
+        lines.append(line)
+        left.append((tuple(job[:-1]), max(logged, done), rate))
+    if not rates:
+        return lines
+
+    def median(values: list[float]) -> float:
+        values = sorted(values)
+        return (values[(len(values) - 1) // 2] + values[len(values) // 2]) / 2
+
+    overall = median([r for rs in rates.values() for r in rs])
+    stage = next((f for f in stages if any(at < f for _, at, _ in left)), None)
+    if stage is None:
+        return lines
+    reached = sum(at >= stage for _, at, _ in left)
+
+    def cost(until: int | None) -> tuple[float, float]:
+        frames = hours_ = 0.0
+        for method, at, rate in left:
+            todo = max(0, (until or stages[-1]) - at)
+            frames += todo
+            hours_ += todo / (rate or median(rates.get(method, [overall]))) / 3600
+        return frames, hours_ / parallel
+
+    f1, h1 = cost(stage)
+    f2, h2 = cost(None)
+    lines.append(f"stage {stage:,}: {reached} of {len(left)} jobs there, {f1 / 1e6:.2f}M frames to go, ~{hours(h1)}; "
+                 f"all stages: {f2 / 1e6:.2f}M frames, ~{hours(h2)} at {parallel} job(s) at once "
+                 f"(each at its rate over its last {RATE_BATCHES} batches; median {overall:,.0f} frames/s)")
     return lines
 
 
@@ -100,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", default=None, help="comma-separated seeds (default: the experiment's)")
     parser.add_argument("--parallel", type=int, default=1,
                         help="jobs of a stage run side by side (default 1; each job uses collector.num_workers cores)")
-    parser.add_argument("--status", action="store_true", help="print each job's frames and next stage, run nothing")
+    parser.add_argument("--status", action="store_true", help="print each job's frames, next stage and rate, and the hours left at --parallel jobs; run nothing")
     argv = list(sys.argv[1:] if argv is None else argv)
     cut = argv.index("--") if "--" in argv else len(argv)
     args = parser.parse_args(argv[:cut])
@@ -117,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     jobs = sweep_jobs(args.experiment, seeds)
     root = args.root.expanduser().resolve()  # the jobs' hydra.run.dir, whatever their cwd
     if args.status:
-        print("\n".join(status(jobs, root, stages)), flush=True)
+        print("\n".join(status(jobs, root, stages, args.parallel)), flush=True)
         return 0
     root.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("WANDB_MODE", "offline")
