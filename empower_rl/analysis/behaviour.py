@@ -1,0 +1,110 @@
+"""What a trained policy does with its mean action, and with sampled ones, from the same start states.
+
+    python -m empower_rl.analysis.behaviour ~/runs/confirm_box/cal_batch_critic-s0 --episodes 20
+
+Loads the run's newest checkpoint and plays ``--episodes`` episodes with the deterministic
+policy (what ``eval/success_rate`` scores) and then the same start states with sampled actions
+(what the collectors do; ``eval/sampled/...``), through the run's own :class:`Evaluator`. Per
+mode it prints: success at the episode's end and the extrinsic return (as the evaluation logs
+them), the episodes that earned any lift reward, the fraction of steps with finger contact and
+with a grasp (both fingers), the object's highest point per episode (median, and the episodes
+that raised it 5 cm), and per action dimension the mean action, the mean over contact steps and
+the policy's mean scale (on Fetch, dimensions 0-2 move the gripper in x, y, z and 3 closes the
+fingers when negative). Issue 26: at 500k frames the Empowerment+ICM arms' mean policy grasps the
+box and holds it on the table (z downward, fingers closed); their lifts come from the samples.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import torch
+from tensordict import TensorDictBase
+
+RAISED = 0.05  # m: an episode that lifted the object this far above its rest height
+
+
+def readouts(rollout: TensorDictBase, success_key: str | None) -> dict[str, str]:
+    """The rows of one mode, ``{readout: value}``, over each env's first episode of ``rollout``
+    [E, T]; a readout whose key the task does not log is left out."""
+    from empower_rl.evaluate import first_episode, rollout_metrics
+
+    valid, _ = first_episode(rollout)
+    nxt = rollout.get("next")
+    keys = set(nxt.keys())
+    episodes = rollout.shape[0]
+    m = rollout_metrics(rollout, success_key)
+    rows = {}
+    if "eval/success_rate" in m:
+        rows["success at the episode's end"] = f"{m['eval/success_rate']:.3g}"
+    rows["extrinsic return"] = f"{m['eval/episode_return']:.3g}"
+    lifted = ((nxt.get("reward").squeeze(-1) > 0) & valid).any(-1)
+    rows["episodes with lift reward"] = f"{int(lifted.sum())} of {episodes}"
+
+    def steps(key: str) -> torch.Tensor:
+        return nxt.get(key).reshape(valid.shape).bool() & valid
+
+    for key in ("contact", "grasp"):
+        if key in keys:
+            rows[f"{key} (fraction of steps)"] = f"{float(steps(key).sum() / valid.sum()):.3g}"
+    if "object_height" in keys:
+        top = nxt.get("object_height").reshape(valid.shape).masked_fill(~valid, float("-inf")).amax(-1)
+        rows["object's highest point, median (m)"] = f"{float(top.median()):.3g}"
+        rows[f"episodes raising it {RAISED * 100:.0f} cm"] = f"{int((top >= RAISED).sum())} of {episodes}"
+    action = rollout.get("action")  # [E, T, A]
+    contact = steps("contact") if "contact" in keys else None
+    for k in range(action.shape[-1]):
+        a = action[..., k]
+        rows[f"action[{k}] mean"] = f"{float(a[valid].mean()):+.3f}"
+        if contact is not None:
+            rows[f"action[{k}] mean on contact steps"] = f"{float(a[contact].mean()):+.3f}" if contact.any() else "–"
+        if "scale" in rollout.keys():
+            rows[f"policy scale[{k}] mean"] = f"{float(rollout.get('scale')[..., k][valid].mean()):.3f}"
+    return rows
+
+
+def report(run_dir: Path, *, episodes: int, seed: int) -> str:
+    """The Markdown table of both modes for the run in ``run_dir``."""
+    from torchrl.envs.utils import ExplorationType
+
+    from empower_rl.analysis.runs import load_run
+    from empower_rl.evaluate import Evaluator
+
+    run = load_run(run_dir, reward=False)
+    evaluator = Evaluator(run.env, episodes=episodes, seed=seed)
+    try:
+        deterministic = readouts(evaluator.rollout(run.policy), run.env.get("success_key"))
+        sampled = readouts(evaluator.rollout(run.policy, exploration=ExplorationType.RANDOM),
+                           run.env.get("success_key"))
+    finally:
+        evaluator.close()
+    lines = [f"{run_dir} at {run.frames:,} frames ({run.env.get('name', run.env.get('task'))}), "
+             f"{episodes} episodes from the same start states (seed {seed})", "",
+             "| readout | deterministic | sampled |", "|---|---|---|"]
+    lines += [f"| {name} | {value} | {sampled.get(name, '–')} |" for name, value in deterministic.items()]
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", type=Path, help="a run directory with a checkpoint")
+    parser.add_argument("--episodes", type=int, default=20, help="episodes per mode (20)")
+    parser.add_argument("--seed", type=int, default=0, help="the start states' seed (0)")
+    args = parser.parse_args(argv)
+    from empower_rl.analysis.runs import RunError
+
+    try:
+        if args.episodes < 1:
+            raise RunError(f"--episodes {args.episodes}: at least 1")
+        print(report(args.run, episodes=args.episodes, seed=args.seed))
+    except RunError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
