@@ -27,6 +27,7 @@ import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from statistics import median
 
 from empower_rl.config import CONF_DIR
 
@@ -127,10 +128,6 @@ def status(jobs: list[list[str]], root: Path, stages: list[int], parallel: int =
         left.append((tuple(job[:-1]), max(logged, done), rate))
     if not rates:
         return lines
-
-    def median(values: list[float]) -> float:
-        values = sorted(values)
-        return (values[(len(values) - 1) // 2] + values[len(values) // 2]) / 2
 
     overall = median([r for rs in rates.values() for r in rs])
     stage = next((f for f in stages if any(at < f for _, at, _ in left)), None)
