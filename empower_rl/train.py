@@ -3,7 +3,8 @@
     collect            a batch [num_envs, T] from the collector's worker processes
     rewards + update   intrinsic rewards and their mix, in this process (DESIGN.md, data flow),
                        then the algorithm (algorithms/base.py): PPO trains the reward networks
-                       on the batch, then its epochs; a replay learner stores the batch and
+                       on the batch, then its epochs (or its epochs, then the reward networks
+                       beside the next collection: overlap_reward_train); a replay learner stores the batch and
                        trains both on samples whose rewards it recomputes
     evaluate           the deterministic policy, every ``evaluation.every_frames`` and at the end
     log                extrinsic return and success (the headline), losses, frames/s, and where
@@ -23,6 +24,8 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
@@ -80,17 +83,23 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
             batches = iter(collector)
             while signals.received is None:
                 timer = Timer()  # the batch's phases, perf/<phase>_s (empower_rl/timing.py)
-                # -- collect
-                if (batch := collect(batches, collector, saver, frames=frames)) is None:
+                # -- collect (beside it, the reward training the last update deferred)
+                batch, deferred, collected = collect_beside(batches, collector, saver, algorithm, frames=frames,
+                                                            timer=timer, since=tic)
+                if deferred:  # the previous batch's reward training: logged at that batch's step
+                    logger.log(deferred, step=frames)
+                if batch is None:
                     break
-                collected = time.perf_counter()
-                timer.add("collect", collected - tic)
                 # -- rewards + update
                 batch, metrics = update(batch.to(cfg.device), reward, algorithm, frames=frames, timer=timer)
-                collector.update_policy_weights_()
                 frames += batch.numel()
-                metrics.update(batch_metrics(batch, env_cfg, tic=tic, collected=collected))
                 last = frames >= col.total_frames
+                # a checkpoint due (both periods advance)? then what the update deferred is done now
+                save = checkpoint_due.due(frames) | checkpoint_clock.due() or last
+                if save:
+                    metrics.update(settle(algorithm, timer))
+                collector.update_policy_weights_()
+                metrics.update(batch_metrics(batch, env_cfg, tic=tic, collected=collected))
                 # -- evaluate
                 if evaluate is not None and (eval_due.due(frames) or last):
                     metrics.update(evaluation(evaluate, algorithm.policy, logger, timer=timer, frames=frames,
@@ -99,14 +108,17 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                 timed = pop_phases(metrics)  # the algorithm's phases: logged with the breakdown below
                 logger.log(metrics, step=frames)
                 logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in PROGRESS if k in metrics})
-                # -- checkpoint (both periods advance), after the log: a checkpoint never gets ahead of the logs
-                if checkpoint_due.due(frames) | checkpoint_clock.due() or last:
+                # -- checkpoint, after the log: a checkpoint never gets ahead of the logs
+                if save:
                     saver.save(frames, timer=timer)
                 # the batch's time breakdown, its checkpoint included: one row per phase
                 mark = log_breakdown(logger, metrics, timed, timer, since=mark, frames=frames)
                 tic = time.perf_counter()
+            if late := settle(algorithm, Timer()):  # a stop signal's safe point: the deferred work first
+                logger.log(late, step=frames)
             saver.save(frames)  # the end, or the stop signal's safe point
         except KeyboardInterrupt:
+            settle(algorithm, Timer())  # the checkpoint's networks trained on every frame it counts
             saver.save(frames)  # an interrupted run keeps every frame it trained on
             raise Interrupted(f"interrupted at frame {frames}; checkpoint saved, continue with resume={run_dir}") from None
         finally:
@@ -198,9 +210,11 @@ class ForceExit:
 # -- the phases of a batch ---------------------------------------------------------------
 
 
-def collect(batches, collector, saver: Checkpointer, *, frames: int) -> TensorDictBase | None:
+def collect(batches, collector, saver: Checkpointer, *, frames: int,
+            before_save: Callable[[], object] = lambda: None) -> TensorDictBase | None:
     """The collector's next batch (None when it has collected them all). A dead worker ends
-    the run with :class:`~empower_rl.errors.WorkerDied`, after a checkpoint of ``frames``."""
+    the run with :class:`~empower_rl.errors.WorkerDied`, after ``before_save`` (the deferred
+    work's end) and a checkpoint of ``frames``."""
     try:
         return next(batches)
     except StopIteration:
@@ -212,9 +226,61 @@ def collect(batches, collector, saver: Checkpointer, *, frames: int) -> TensorDi
         which = dead_worker(err, collector)
         if which is None:
             raise
+        before_save()
         saver.save(frames)  # the networks are between updates: nothing trained is lost
         raise WorkerDied(f"collector {which.replace(' (', ' died (', 1)} at frame {frames}; "
                          f"{saver.kept()}; continue with resume=auto") from None
+
+
+def collect_beside(batches, collector, saver: Checkpointer, algorithm: Algorithm, *, frames: int, timer: Timer,
+                   since: float) -> tuple[TensorDictBase | None, dict[str, float], float]:
+    """The next batch (timed as ``collect`` from ``since``), the metrics of the work the
+    algorithm's last update deferred (:meth:`Algorithm.take_deferred`: PPO's reward training
+    with ``overlap_reward_train``), and ``since`` + the collection's seconds (where
+    ``perf/update_s`` starts: collect and update sum to the batch's busy time). The work is done in a
+    thread while the collector's worker processes collect; the wait for it after the batch
+    arrived is timed as ``reward_train`` (part of ``perf/update_s``), its own duration is
+    ``perf/reward_train_overlap_s`` (not a phase: it ran inside ``collect``). A collector in
+    this process (one worker) samples the policy from the same random generator, so there the
+    work is done first, as :func:`settle` does."""
+    from torchrl.collectors import MultiSyncCollector
+
+    job = algorithm.take_deferred()
+    if job is not None and not isinstance(collector, MultiSyncCollector):
+        algorithm.defer(job)
+        done = settle(algorithm, timer)
+        batch = collect(batches, collector, saver, frames=frames)
+        collected = time.perf_counter() - timer.seconds["reward_train"]  # the work before it: in update_s
+        timer.add("collect", collected - since)
+        return batch, done, collected
+    if job is None:
+        batch = collect(batches, collector, saver, frames=frames)
+        arrived = time.perf_counter()
+        timer.add("collect", arrived - since)
+        return batch, {}, arrived
+
+    def timed() -> tuple[dict[str, float], float]:
+        tic = time.perf_counter()
+        return job(), time.perf_counter() - tic
+
+    with ThreadPoolExecutor(1, thread_name_prefix="reward-train") as pool:  # its exit waits for the job
+        future = pool.submit(timed)
+        batch = collect(batches, collector, saver, frames=frames, before_save=future.result)
+        arrived = time.perf_counter()
+        timer.add("collect", arrived - since)
+        with timer("reward_train"):
+            done, seconds = future.result()  # a RewardError raised in the job is raised here
+    return batch, {**done, "perf/reward_train_overlap_s": seconds}, arrived
+
+
+def settle(algorithm: Algorithm, timer: Timer) -> dict[str, float]:
+    """Do the work the algorithm's last update deferred, now (timed as ``reward_train``); its
+    metrics (none when nothing was deferred)."""
+    job = algorithm.take_deferred()
+    if job is None:
+        return {}
+    with timer("reward_train"):
+        return job()
 
 
 def update(batch: TensorDictBase, reward, algorithm: Algorithm, *, frames: int,

@@ -1,6 +1,6 @@
 """The algorithm contract (empower_rl/algorithms/base.py), checked on every conf/algorithm/*.yaml:
-built as train.py builds it, it is an Algorithm, its policy acts, one tiny update trains its
-networks and the reward networks (whoever's data they train on), and its state_dict round
+built as train.py builds it, it is an Algorithm, its policy acts, one tiny update (and the work it
+defers to the trainer) trains its networks and the reward networks (whoever's data they train on), and its state_dict round
 trips into a fresh one. An algorithm that misses the contract fails at construction."""
 
 from __future__ import annotations
@@ -51,6 +51,8 @@ def test_every_algorithm_meets_the_contract(make_cfg, name):
         icm_before = [p.clone() for p in reward.components[0].parameters()]
         weights_before = [p.clone() for p in algorithm.parameters() if p.requires_grad]
         metrics = algorithm.update(reward.apply(batch, frames=0), frames=STEPS * 2)
+        if (deferred := algorithm.take_deferred()) is not None:  # PPO's overlap_reward_train: the trainer's part
+            metrics.update(deferred())
         assert metrics and all(isinstance(v, float) for v in metrics.values())
         assert any(k.startswith("loss/icm") for k in metrics), metrics  # the reward trained ...
         assert any(not torch.equal(a, b) for a, b in zip(icm_before, reward.components[0].parameters()))

@@ -18,7 +18,9 @@ and offering
 Who trains the intrinsic-reward networks, and on what, is the algorithm's one declared
 answer, :attr:`Algorithm.reward_data`:
 
-- ``"batch"`` (on-policy, PPO): on each collected batch, once, before the policy update;
+- ``"batch"`` (on-policy, PPO): on each collected batch, once, before the policy update (or,
+  ``algorithm.overlap_reward_train``, after it, beside the next batch's collection: the
+  algorithm hands the trainer that training as :meth:`Algorithm.take_deferred`);
 - ``"replay"`` (:class:`empower_rl.algorithms.replay.ReplayLearner`: SAC, DDPG+HER): every
   replay sample's rewards are recomputed by the current networks; the networks train on the
   samples (``reward_train="sample"``) or once on each collected batch (``"batch"``).
@@ -34,7 +36,7 @@ from __future__ import annotations
 
 import abc
 import functools
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, ClassVar, Literal
 
 from tensordict import TensorDictBase
@@ -120,6 +122,21 @@ class Algorithm(nn.Module, abc.ABC):
     @abc.abstractmethod
     def update(self, batch: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
         """Learn from one collected batch ``[num_envs, T]``; return named float metrics."""
+
+    def take_deferred(self) -> Callable[[], dict[str, float]] | None:
+        """The part of the last :meth:`update` that it left for later (PPO's reward training
+        with ``overlap_reward_train``), once: a call that does it and returns its metrics.
+        The trainer runs it beside the next batch's collection, and before any checkpoint,
+        so the networks a checkpoint holds have trained on every batch it counts."""
+        job, self.__dict__["_deferred"] = self.__dict__.get("_deferred"), None
+        return job
+
+    def defer(self, job: Callable[[], dict[str, float]]) -> None:
+        """Leave ``job`` for :meth:`take_deferred` (one at a time: an untaken one is an error)."""
+        if self.__dict__.get("_deferred") is not None:
+            raise RuntimeError(f"{type(self).__name__}: update called again before its deferred work "
+                               "was taken (Algorithm.take_deferred)")
+        self.__dict__["_deferred"] = job
 
     def update_reward(self, data: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
         """Train the reward networks on ``data`` (a batch or a replay sample); ``loss/*``

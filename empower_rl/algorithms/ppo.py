@@ -8,6 +8,7 @@ Policy and value networks are MLPs with (128, 64, 32) hidden units; gamma 0.99, 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -60,6 +61,14 @@ class PPO(Algorithm):
             ~0 in every state. ``None``: PyTorch's default init, whose mean action is a random
             function of the state of order 0.1-1 (it drives the Fetch gripper away from the
             object before anything is learned: docs/results/diagnosis.md).
+        overlap_reward_train: train the reward networks on each batch after PPO's epochs, in a
+            thread beside the collection of the next batch (which does not depend on them),
+            instead of before the epochs with both cores' workers waiting. The same data and
+            steps; only the order of the random draws changes (PPO's minibatches, then the
+            reward's), so a run is deterministic but not bitwise today's. The trainer does it
+            at once, not in a thread, before a checkpoint and when the collector runs in this
+            process (``collector.num_workers=1``, where the policy's sampling would share the
+            random generator). Its losses are logged at their batch's step, once done.
         obs_norm: standardize the policy's and critic's inputs with running moments
             (clipped at ±5), folded in from each batch after its update, so the log-probs
             that a batch was collected with stay valid during its epochs.
@@ -96,6 +105,7 @@ class PPO(Algorithm):
         scale: Scale = "state",
         scale_init: Positive = 1.0,
         obs_norm: bool = False,
+        overlap_reward_train: bool = False,
         policy_head_gain: NonNegative | None = None,
         device: str | torch.device = "cpu",
     ) -> None:
@@ -103,6 +113,7 @@ class PPO(Algorithm):
         keys = list(policy_keys)
         n_in = sum(in_features(observation_spec, keys).values())
         self.epochs, self.minibatch_size, self.max_grad_norm = epochs, minibatch_size, max_grad_norm
+        self.overlap_reward_train = overlap_reward_train
         self.input_norm = InputNorm(in_features(observation_spec, keys)) if obs_norm else None
         net_keys = self.input_norm.out_keys if obs_norm else keys
         # torchrl's MLP concatenates its inputs, so several policy keys need no glue
@@ -134,12 +145,19 @@ class PPO(Algorithm):
 
     def update(self, batch: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
         """The reward networks' update on ``batch`` ``[num_envs, T]`` (its rewards already
-        mixed by the trainer), then PPO epochs over it; returns mean losses."""
+        mixed by the trainer), then PPO epochs over it; returns mean losses. With
+        ``overlap_reward_train`` the epochs come first and the reward's update is left to the
+        trainer (:meth:`take_deferred`)."""
         timer = Timer()  # perf/reward_train_s, perf/policy_update_s (empower_rl/timing.py)
-        with timer("reward_train"):
-            out = self.update_reward(batch, frames=frames)
+        out: dict[str, float] = {}
+        if not self.overlap_reward_train:
+            with timer("reward_train"):
+                out.update(self.update_reward(batch, frames=frames))
         with timer("policy_update"):
             out.update(self._epochs(batch).means())
+        if self.overlap_reward_train:
+            # a shallow copy: the trainer's later reads of the batch's keys never race the job's
+            self.defer(functools.partial(self.update_reward, batch.copy(), frames=frames))
         out["train/action_scale"] = float(batch.get(SCALE).mean()) if SCALE in batch.keys() else float("nan")
         # actions pinned at the bounds: a TanhNormal entropy estimate far below zero means this
         out["train/action_saturated"] = float((batch.get(ACTION).abs() > 0.99).float().mean())

@@ -188,8 +188,10 @@ def collect_section(env: str, batches: int, cores: int) -> dict[str, Callable[[]
 # -- train -----------------------------------------------------------------------------
 def train_run(env: str, overrides: list[str], frames: int) -> tuple[float, dict[str, float]]:
     """Steady-state frames/s of ``train.run`` (first batch dropped), from its CSV, and the mean
-    seconds per batch of each ``perf/<phase>_s`` metric it logged over the same batches (the
-    phases of some batches only, :data:`SPORADIC`: seconds each time, as ``"<phase> (each)"``)."""
+    seconds per batch of each ``perf/<phase>_s`` metric it logged over the batches between its
+    first and its last (the last one's checkpoint comes after the work the algorithm deferred,
+    done at once: ``overlap_reward_train``); the phases of some batches only, :data:`SPORADIC`:
+    seconds each time, as ``"<phase> (each)"``."""
     import tempfile
     from pathlib import Path
 
@@ -203,9 +205,11 @@ def train_run(env: str, overrides: list[str], frames: int) -> tuple[float, dict[
         perf = {path.stem: [(int(r.split(",")[0]), float(r.split(",")[1])) for r in path.read_text().split()]
                 for path in (Path(run_dir) / "csv/scalars/perf").glob("*.csv")}
     first = perf["frames_per_s"][0][0]  # the first batch's step: start-up (and a SAC warm-up batch)
+    last = perf["frames_per_s"][-1][0]  # the last's phases hold what a checkpoint needs done first
     rates = [rate for step, rate in perf.pop("frames_per_s") if step > first]
     per_batch = cfg.collector.frames_per_batch
-    phases = {name.removesuffix("_s"): sum(v for step, v in rows if step > first) / len(rates)
+    steady = [step for step, _ in perf["batch_s"] if first < step < last] or [last]
+    phases = {name.removesuffix("_s"): sum(v for step, v in rows if step in steady) / len(steady)
               for name, rows in perf.items() if name.removesuffix("_s") not in SPORADIC}
     for name in SPORADIC:  # the run's last batch writes a checkpoint: not a batch's share of one
         if times := [v for step, v in perf.get(f"{name}_s", []) if step > first]:
@@ -232,6 +236,9 @@ def train_section(env: str, frames: int, cores: int,
         f"batched, 1 process x {cores} threads": ["env.backend=batched", "collector.num_workers=1", f"env.threads={cores}"],
     }
     runs = {f"PPO, reward={r}, {name}": [f"reward={r}", *o] for r in ("none", "empowerment_icm") for name, o in layouts.items()}
+    # the default job with its reward networks trained beside the next collection (issue 27)
+    runs[DEFAULT_JOB.format(cores=cores) + ", overlap_reward_train"] = [
+        "reward=empowerment_icm", *layouts[f"batched, {cores} workers x 1 thread"], "algorithm.overlap_reward_train=true"]
 
     def timed(name: str, overrides: list[str]) -> float:
         rate, seconds = train_run(env, overrides, frames)
@@ -393,6 +400,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--sac-profile", type=int, default=0, metavar="UPDATES",
                         help="with 'sac': also time this many single SAC updates phase by phase")
     parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--rows", nargs="+", metavar="TEXT",
+                        help="only the rows whose name contains one of these (the first kept is its section's reference)")
     parser.add_argument("--cores", type=int, default=os.cpu_count() or 1, help="physics threads / workers")
     parser.add_argument("--json", help="also write the raw rates here")
     args = parser.parse_args(argv)
@@ -409,6 +418,10 @@ def main(argv: list[str] | None = None) -> None:
     phases: dict[str, list[dict[str, float]]] = {}  # the sac section's runs
     train_phases: dict[str, list[dict[str, float]]] = {}  # the train section's
     sections = {s: builders[s]() for s in args.sections}
+    if args.rows:
+        sections = {s: {name: fn for name, fn in fns.items() if any(text in name for text in args.rows)}
+                    for s, fns in sections.items()}
+        sections = {s: fns for s, fns in sections.items() if fns}
     load = os.getloadavg()
     results = measure(sections, args.rounds)
     references = {s: next(iter(fns)) for s, fns in sections.items()}
@@ -418,11 +431,12 @@ def main(argv: list[str] | None = None) -> None:
           f"at end {' '.join(f'{x:.2f}' for x in os.getloadavg())}, {os.cpu_count()} cores\n")
     print(table(results, references))
     default = DEFAULT_JOB.format(cores=args.cores)
-    if default in train_phases:
+    if jobs := {name: runs for name, runs in train_phases.items() if name.startswith(default)}:
         print(f"\nWhere a batch of the default job goes ({default}; seconds per collected batch, medians "
               "over the rounds; other: finiteness checks, weight sync, metrics, logging; the run's "
-              "final checkpoint in its own column, seconds each):\n")
-        print(phase_table({default: train_phases[default]}))
+              "final checkpoint in its own column, seconds each; with overlap_reward_train, reward_train "
+              "is the wait for the training beside the collection):\n")
+        print(phase_table(jobs))
     if phases:
         ppo = next((statistics.median(v) for k, v in results["sac"].items() if k.startswith("PPO")), None)
         if ppo:
