@@ -7,7 +7,9 @@ Seconds per collected batch, each phase logged on the batches where it ran (docs
     reward_compute  the intrinsic rewards and their mix on the batch (``RewardModule.apply``)
     sample          replay learners: the buffer's draws (HER's relabelling)
     recompute       replay learners: the rewards recomputed on each sample
-    reward_train    the reward networks' update (PPO: on the batch; replay: on samples or the batch)
+    reward_train    the reward networks' update (PPO: on the batch; replay: on samples or the batch);
+                    with PPO's overlap_reward_train, the wait for it after the batch arrived
+                    (its own seconds: ``perf/reward_train_overlap_s``, not a phase)
     policy_update   the algorithm's own update (PPO: GAE and its epochs; SAC, DDPG: their losses,
                     optimizer and target steps)
     evaluation      the deterministic policy's evaluation episodes (and their videos)

@@ -1,11 +1,12 @@
 """``run(cfg)``: the training loop, read top to bottom like the paper's algorithm.
 
-    collect            a batch [num_envs, T] from the collector's worker processes
+    collect            a batch [num_envs, T] from the collector's worker processes; beside it,
+                       in a thread, the reward training PPO's last update left (its
+                       overlap_reward_train, the default: the workers do not use those networks)
     rewards + update   intrinsic rewards and their mix, in this process (DESIGN.md, data flow),
-                       then the algorithm (algorithms/base.py): PPO trains the reward networks
-                       on the batch, then its epochs (or its epochs, then the reward networks
-                       beside the next collection: overlap_reward_train); a replay learner stores the batch and
-                       trains both on samples whose rewards it recomputes
+                       then the algorithm (algorithms/base.py): PPO's epochs (with
+                       overlap_reward_train=false, the reward networks' training before them); a replay learner
+                       stores the batch and trains both on samples whose rewards it recomputes
     evaluate           the deterministic policy, every ``evaluation.every_frames`` and at the end
     log                extrinsic return and success (the headline), losses, frames/s, and where
                        the batch's wall time went: perf/<phase>_s, perf/other_s (timing.py)
@@ -84,10 +85,8 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
             while signals.received is None:
                 timer = Timer()  # the batch's phases, perf/<phase>_s (empower_rl/timing.py)
                 # -- collect (beside it, the reward training the last update deferred)
-                batch, deferred, collected = collect_beside(batches, collector, saver, algorithm, frames=frames,
-                                                            timer=timer, since=tic)
-                if deferred:  # the previous batch's reward training: logged at that batch's step
-                    logger.log(deferred, step=frames)
+                batch, collected = collect_beside(batches, collector, saver, algorithm, logger, frames=frames,
+                                                  timer=timer, since=tic)
                 if batch is None:
                     break
                 # -- rewards + update
@@ -118,7 +117,8 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                 logger.log(late, step=frames)
             saver.save(frames)  # the end, or the stop signal's safe point
         except KeyboardInterrupt:
-            settle(algorithm, Timer())  # the checkpoint's networks trained on every frame it counts
+            if late := settle(algorithm, Timer()):  # the checkpoint's networks trained on every frame it counts
+                logger.log(late, step=frames)
             saver.save(frames)  # an interrupted run keeps every frame it trained on
             raise Interrupted(f"interrupted at frame {frames}; checkpoint saved, continue with resume={run_dir}") from None
         finally:
@@ -232,45 +232,74 @@ def collect(batches, collector, saver: Checkpointer, *, frames: int,
                          f"{saver.kept()}; continue with resume=auto") from None
 
 
-def collect_beside(batches, collector, saver: Checkpointer, algorithm: Algorithm, *, frames: int, timer: Timer,
-                   since: float) -> tuple[TensorDictBase | None, dict[str, float], float]:
-    """The next batch (timed as ``collect`` from ``since``), the metrics of the work the
-    algorithm's last update deferred (:meth:`Algorithm.take_deferred`: PPO's reward training
-    with ``overlap_reward_train``), and ``since`` + the collection's seconds (where
-    ``perf/update_s`` starts: collect and update sum to the batch's busy time). The work is done in a
-    thread while the collector's worker processes collect; the wait for it after the batch
-    arrived is timed as ``reward_train`` (part of ``perf/update_s``), its own duration is
-    ``perf/reward_train_overlap_s`` (not a phase: it ran inside ``collect``). A collector in
-    this process (one worker) samples the policy from the same random generator, so there the
-    work is done first, as :func:`settle` does."""
+def collect_beside(batches, collector, saver: Checkpointer, algorithm: Algorithm, logger: RunLogger, *,
+                   frames: int, timer: Timer, since: float) -> tuple[TensorDictBase | None, float]:
+    """The next batch (timed as ``collect`` from ``since``) and ``since`` + the collection's
+    seconds (where ``perf/update_s`` starts: collect and update sum to the batch's busy time),
+    with the work the algorithm's last update deferred (:meth:`Algorithm.take_deferred`: PPO's
+    reward training with ``overlap_reward_train``) done in a thread while the collector's worker
+    processes collect, and its metrics logged at ``frames``, the step of the batch it trained on.
+
+    The wait for it after the batch arrived is timed as ``reward_train`` (part of
+    ``perf/update_s``); its own duration is ``perf/reward_train_overlap_s`` (not a phase: it ran
+    inside ``collect``). Whatever ends the collection (a dead worker, Ctrl-C), the job is
+    finished and logged before anything else happens, so no checkpoint is written while it runs
+    or counts a batch it has not trained on; an error of the job itself is raised rather than
+    the interruption. A collector in this process (one worker) samples the policy from the
+    same random generator, so there the work is done first, as :func:`settle` does."""
     from torchrl.collectors import MultiSyncCollector
 
-    job = algorithm.take_deferred()
-    if job is not None and not isinstance(collector, MultiSyncCollector):
-        algorithm.defer(job)
-        done = settle(algorithm, timer)
+    if not isinstance(collector, MultiSyncCollector) or not algorithm.has_deferred():
+        if done := settle(algorithm, timer):
+            logger.log(done, step=frames)
         batch = collect(batches, collector, saver, frames=frames)
-        collected = time.perf_counter() - timer.seconds["reward_train"]  # the work before it: in update_s
+        collected = time.perf_counter() - timer.seconds.get("reward_train", 0.0)  # the work before it: in update_s
         timer.add("collect", collected - since)
-        return batch, done, collected
-    if job is None:
-        batch = collect(batches, collector, saver, frames=frames)
-        arrived = time.perf_counter()
-        timer.add("collect", arrived - since)
-        return batch, {}, arrived
+        return batch, collected
 
-    def timed() -> tuple[dict[str, float], float]:
+    job = future = None
+    logged = False
+
+    def timed(job: Callable[[], dict[str, float]]) -> tuple[dict[str, float], float]:
         tic = time.perf_counter()
         return job(), time.perf_counter() - tic
 
-    with ThreadPoolExecutor(1, thread_name_prefix="reward-train") as pool:  # its exit waits for the job
-        future = pool.submit(timed)
-        batch = collect(batches, collector, saver, frames=frames, before_save=future.result)
-        arrived = time.perf_counter()
-        timer.add("collect", arrived - since)
+    def finish() -> None:
+        """Wait for the job (through any Ctrl-C) and log its metrics, once."""
+        nonlocal logged
+        while True:
+            try:
+                done, seconds = future.result()  # a RewardError raised in the job is raised here
+                break
+            except KeyboardInterrupt:
+                print("waiting for the reward networks' training to end before the checkpoint",
+                      file=sys.stderr, flush=True)
+        if not logged:
+            logger.log({**done, "perf/reward_train_overlap_s": seconds}, step=frames)
+            logged = True
+
+    pool = ThreadPoolExecutor(1, thread_name_prefix="reward-train")
+    try:
+        job = algorithm.take_deferred()
+        future = pool.submit(timed, job)
+        batch = collect(batches, collector, saver, frames=frames, before_save=finish)
+        collected = time.perf_counter()
+        timer.add("collect", collected - since)
         with timer("reward_train"):
-            done, seconds = future.result()  # a RewardError raised in the job is raised here
-    return batch, {**done, "perf/reward_train_overlap_s": seconds}, arrived
+            finish()
+    except BaseException as err:
+        if future is None:  # never started: left for settle (the caller's checkpoint path)
+            if job is not None:
+                algorithm.defer(job)
+            raise
+        try:
+            finish()
+        except Exception as job_err:
+            raise job_err from err
+        raise
+    finally:
+        pool.shutdown(wait=False)  # the job has ended on every path that gets here with it started
+    return batch, collected
 
 
 def settle(algorithm: Algorithm, timer: Timer) -> dict[str, float]:

@@ -107,3 +107,73 @@ def test_the_wait_for_the_overlapped_training_is_counted_in_the_batch(make_cfg, 
         inside = perf["reward_compute_s"][step] + perf["reward_train_s"][step] + perf["policy_update_s"][step]
         assert inside <= perf["update_s"][step]
     assert perf["reward_train_s"][200] <= perf["reward_train_overlap_s"][100] + 1e-3  # a wait, not a second training
+
+
+@pytest.fixture
+def calls(monkeypatch):
+    """Records each collection's and each reward training's (start, end, thread) as they run."""
+    import threading
+    import time
+
+    from empower_rl.algorithms.base import Algorithm
+
+    seen = {"collect": [], "reward": []}
+    collect, update_reward = train_module.collect, Algorithm.update_reward
+
+    def timed(name, fn, *args, **kwargs):
+        tic = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            seen[name].append((tic, time.perf_counter(), threading.current_thread().name))
+
+    def slow_reward(self, *args, **kwargs):  # long enough to see where it runs
+        time.sleep(0.3)
+        return update_reward(self, *args, **kwargs)
+
+    monkeypatch.setattr(train_module, "collect", lambda *a, **k: timed("collect", collect, *a, **k))
+    monkeypatch.setattr(Algorithm, "update_reward", lambda self, *a, **k: timed("reward", slow_reward, self, *a, **k))
+    return seen
+
+
+@pytest.mark.slow
+def test_the_reward_training_runs_in_a_thread_while_the_next_batch_is_collected(make_cfg, tmp_path, calls):
+    train_module.run(make_cfg(*RUN, THREADED), run_dir=tmp_path)
+    (c1, c2, c3, *_), (r1, r2, r3) = calls["collect"], calls["reward"]
+    for job, during in ((r1, c2), (r2, c3)):
+        assert job[2] != "MainThread"
+        assert job[0] < during[1] and job[1] > during[0], "the training did not overlap the collection"
+    assert r3[2] == "MainThread" and r3[0] > c3[1]  # the last batch's: at once, before its checkpoint
+
+
+@pytest.mark.slow
+def test_a_stop_signal_or_ctrl_c_during_the_overlap_checkpoints_every_batch_it_counts_trained(make_cfg, tmp_path,
+                                                                                               monkeypatch):
+    import os
+    import signal
+
+    from empower_rl.errors import Interrupted, Stopped
+
+    collect, n = train_module.collect, [0]
+
+    def interrupting(*args, **kwargs):
+        n[0] += 1
+        if n[0] == 3:  # batch 2's reward training is running beside this collection
+            os.kill(os.getpid(), signal.SIGTERM)
+        if n[0] == 5:  # the Ctrl-C run's second collection, batch 1's training beside it
+            raise KeyboardInterrupt
+        return collect(*args, **kwargs)
+
+    monkeypatch.setattr(train_module, "collect", interrupting)
+    with pytest.raises(Stopped):
+        train_module.run(make_cfg(*RUN, THREADED, "collector.total_frames=500"), run_dir=tmp_path / "stopped")
+    with pytest.raises(Interrupted):
+        train_module.run(make_cfg(*RUN, THREADED), run_dir=tmp_path / "ctrl_c")
+    monkeypatch.setattr(train_module, "collect", collect)
+    train_module.run(make_cfg(*RUN, AT_ONCE), run_dir=tmp_path / "three")
+    train_module.run(make_cfg(*RUN, AT_ONCE, "collector.total_frames=100"), run_dir=tmp_path / "one")
+    assert checkpoint.load(tmp_path / "stopped")["frames"] == 300 and checkpoint.load(tmp_path / "ctrl_c")["frames"] == 100
+    assert same(states(tmp_path / "stopped"), states(tmp_path / "three"))
+    assert same(states(tmp_path / "ctrl_c"), states(tmp_path / "one"))
+    assert [f for f, _ in scalars(tmp_path / "stopped", "loss/icm")] == [100, 200, 300]
+    assert [f for f, _ in scalars(tmp_path / "ctrl_c", "loss/icm")] == [100]

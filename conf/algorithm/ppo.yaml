@@ -16,6 +16,6 @@ scale_init: 1.0           # the untrained policy's scale (scale=param)
 policy_head_gain: null    # orthogonal init gain of the policy's last layer (0.01: SB3/CleanRL); null: PyTorch default
 obs_norm: false           # running standardization of the policy and critic inputs
 # The reward networks train after PPO's epochs, in a thread beside the next batch's collection
-# (which does not use them): the same data and steps, other random draws; 1.22x the default job's
+# (which does not use them): the same data and steps, other random draws; 1.22-1.25x the old order's
 # frames/s on 2 quiet cores (docs/benchmarks.md). false: before the epochs, with the workers waiting
 overlap_reward_train: true

@@ -18,9 +18,11 @@ and offering
 Who trains the intrinsic-reward networks, and on what, is the algorithm's one declared
 answer, :attr:`Algorithm.reward_data`:
 
-- ``"batch"`` (on-policy, PPO): on each collected batch, once, before the policy update (or,
-  ``algorithm.overlap_reward_train``, after it, beside the next batch's collection: the
-  algorithm hands the trainer that training as :meth:`Algorithm.take_deferred`);
+- ``"batch"`` (on-policy, PPO): on each collected batch, once: after the policy update, beside
+  the next batch's collection (``algorithm.overlap_reward_train``, train.py's default: the
+  algorithm hands the trainer that training as :meth:`Algorithm.take_deferred`), or before
+  the policy update (``overlap_reward_train=false``, and the class's default for a direct
+  ``update`` call);
 - ``"replay"`` (:class:`empower_rl.algorithms.replay.ReplayLearner`: SAC, DDPG+HER): every
   replay sample's rewards are recomputed by the current networks; the networks train on the
   samples (``reward_train="sample"``) or once on each collected batch (``"batch"``).
@@ -130,6 +132,10 @@ class Algorithm(nn.Module, abc.ABC):
         so the networks a checkpoint holds have trained on every batch it counts."""
         job, self.__dict__["_deferred"] = self.__dict__.get("_deferred"), None
         return job
+
+    def has_deferred(self) -> bool:
+        """Whether the last :meth:`update` left work for :meth:`take_deferred`."""
+        return self.__dict__.get("_deferred") is not None
 
     def defer(self, job: Callable[[], dict[str, float]]) -> None:
         """Leave ``job`` for :meth:`take_deferred` (one at a time: an untaken one is an error)."""

@@ -68,7 +68,10 @@ class PPO(Algorithm):
             reward's), so a run is deterministic but not bitwise today's. The trainer does it
             at once, not in a thread, before a checkpoint and when the collector runs in this
             process (``collector.num_workers=1``, where the policy's sampling would share the
-            random generator). Its losses are logged at their batch's step, once done.
+            random generator). Its losses are logged at their batch's step, once done. False
+            here, so that a direct ``update`` call trains everything; true in
+            conf/algorithm/ppo.yaml, the app's default. A run resumed across the change of
+            this setting goes on in the new order (the same data and steps).
         obs_norm: standardize the policy's and critic's inputs with running moments
             (clipped at ±5), folded in from each batch after its update, so the log-probs
             that a batch was collected with stay valid during its epochs.

@@ -187,11 +187,11 @@ def collect_section(env: str, batches: int, cores: int) -> dict[str, Callable[[]
 
 # -- train -----------------------------------------------------------------------------
 def train_run(env: str, overrides: list[str], frames: int) -> tuple[float, dict[str, float]]:
-    """Steady-state frames/s of ``train.run`` (first batch dropped), from its CSV, and the mean
-    seconds per batch of each ``perf/<phase>_s`` metric it logged over the batches between its
-    first and its last (the last one's checkpoint comes after the work the algorithm deferred,
-    done at once: ``overlap_reward_train``); the phases of some batches only, :data:`SPORADIC`:
-    seconds each time, as ``"<phase> (each)"``."""
+    """Steady-state frames/s of ``train.run``, from its CSV, and the mean seconds per batch of
+    each ``perf/<phase>_s`` metric it logged, both over the batches between its first (start-up)
+    and its last (whose checkpoint comes after the work the algorithm deferred, done at once:
+    ``overlap_reward_train``; a run of two batches: the last); the phases of some batches only,
+    :data:`SPORADIC`: seconds each time, as ``"<phase> (each)"``."""
     import tempfile
     from pathlib import Path
 
@@ -206,9 +206,9 @@ def train_run(env: str, overrides: list[str], frames: int) -> tuple[float, dict[
                 for path in (Path(run_dir) / "csv/scalars/perf").glob("*.csv")}
     first = perf["frames_per_s"][0][0]  # the first batch's step: start-up (and a SAC warm-up batch)
     last = perf["frames_per_s"][-1][0]  # the last's phases hold what a checkpoint needs done first
-    rates = [rate for step, rate in perf.pop("frames_per_s") if step > first]
     per_batch = cfg.collector.frames_per_batch
     steady = [step for step, _ in perf["batch_s"] if first < step < last] or [last]
+    rates = [rate for step, rate in perf.pop("frames_per_s") if step in steady]
     phases = {name.removesuffix("_s"): sum(v for step, v in rows if step in steady) / len(steady)
               for name, rows in perf.items() if name.removesuffix("_s") not in SPORADIC}
     for name in SPORADIC:  # the run's last batch writes a checkpoint: not a batch's share of one
@@ -236,9 +236,11 @@ def train_section(env: str, frames: int, cores: int,
         f"batched, 1 process x {cores} threads": ["env.backend=batched", "collector.num_workers=1", f"env.threads={cores}"],
     }
     runs = {f"PPO, reward={r}, {name}": [f"reward={r}", *o] for r in ("none", "empowerment_icm") for name, o in layouts.items()}
-    # the default job with its reward networks trained beside the next collection (issue 27)
-    runs[DEFAULT_JOB.format(cores=cores) + ", overlap_reward_train"] = [
-        "reward=empowerment_icm", *layouts[f"batched, {cores} workers x 1 thread"], "algorithm.overlap_reward_train=true"]
+    # the default job with its reward networks trained before PPO's epochs, the workers waiting (issue 27),
+    # the row before it
+    default = DEFAULT_JOB.format(cores=cores)
+    before = {default + ", overlap_reward_train=false": [*runs[default], "algorithm.overlap_reward_train=false"]}
+    runs = {k: v for name, o in runs.items() for k, v in ({**before, name: o} if name == default else {name: o}).items()}
 
     def timed(name: str, overrides: list[str]) -> float:
         rate, seconds = train_run(env, overrides, frames)
@@ -349,13 +351,15 @@ def phase_table(phases: dict[str, list[dict[str, float]]]) -> str:
     columns = [p for p in PHASES if p not in SPORADIC and any(p in r for runs in phases.values() for r in runs)]
     columns.append("other")
     sporadic = [f"{p} (each)" for p in SPORADIC if any(f"{p} (each)" in r for runs in phases.values() for r in runs)]
+    if any("reward_train_overlap" in r for runs in phases.values() for r in runs):  # not a phase: inside collect
+        sporadic.append("reward_train_overlap")
     header = ["run", *columns, "total s/batch", *(f"{p} s" for p in sporadic)]
     rows = [header]
     for name, runs in phases.items():
         med = {k: statistics.median(r.get(k, 0.0) for r in runs) for k in (*columns, *sporadic)}
         total = sum(med[k] for k in columns)
         rows.append([name, *(f"{med[k]:.2f} ({100 * med[k] / total:.0f} %)" for k in columns), f"{total:.2f}",
-                     *(f"{med[k]:.2f}" for k in sporadic)])
+                     *(f"{med[k]:.2f}" if any(k in r for r in runs) else "-" for k in sporadic)])
     lines = ["| " + " | ".join(row) + " |" for row in rows]
     lines.insert(1, "|" + "---|" * len(header))
     return "\n".join(lines)
@@ -434,8 +438,8 @@ def main(argv: list[str] | None = None) -> None:
     if jobs := {name: runs for name, runs in train_phases.items() if name.startswith(default)}:
         print(f"\nWhere a batch of the default job goes ({default}; seconds per collected batch, medians "
               "over the rounds; other: finiteness checks, weight sync, metrics, logging; the run's "
-              "final checkpoint in its own column, seconds each; with overlap_reward_train, reward_train "
-              "is the wait for the training beside the collection):\n")
+              "final checkpoint in its own column, seconds each; reward_train: with overlap_reward_train, "
+              "the default, the wait for the training beside the collection):\n")
         print(phase_table(jobs))
     if phases:
         ppo = next((statistics.median(v) for k, v in results["sac"].items() if k.startswith("PPO")), None)
