@@ -25,7 +25,9 @@ def confirmation(root: Path, finals: dict[str, list[float]], *, until: int = 2_0
     for method, values in finals.items():
         for seed, final in enumerate(values):
             evals = [(f, early if f <= 1_500_000 else final) for f in EVALS if f <= until]
-            steps = [(f, (lift or {}).get(method, 0.01)) for f in range(3000, until + 1, 3000)]
+            per_step = (lift or {}).get(method, 0.01)
+            per_step = per_step[seed] if isinstance(per_step, list) else per_step  # a value per seed, or one for all
+            steps = [(f, per_step) for f in range(3000, until + 1, 3000)]
             make_run(root / f"{method}-s{seed}", {"eval/success_rate": evals, "reward/extrinsic": steps},
                      reward=method, seed=seed, group="confirm_box")
     return root
@@ -230,3 +232,16 @@ def test_a_method_named_twice_is_one_and_mixed_figures_need_allow_mixed(tmp_path
     assert "runs of different figures mixed" in refused(verdict.main, list(map(str, args)), capsys)
     # together: icm's two seeds and the other figure's
     assert "| icm mean | 3 seeds" in verdict_tool(capsys, *args, "--allow-mixed", "--group-by", "reward")
+
+
+def test_the_papers_lift_reward_readout_is_printed_beside_the_claims_with_its_interval(tmp_path, capsys):
+    lift = {"good": [0.3, 0.2, 0.4], "icm": [0.1, 0.0, 0.2], "dis": [0.0, 0.0, 0.01]}
+    root = confirmation(tmp_path, {"good": [0.0] * 3, "icm": [0.0] * 3, "dis": [0.0] * 3}, lift=lift)
+    out = verdict_tool(capsys, root, "--candidates", "good", "--baselines", "icm,dis", "--budget", 2_000_000,
+                       "--seeds-needed", 2)
+    line = next(x for x in out.splitlines() if x.startswith("- the paper's readout, good"))
+    lo, hi = verdict.difference_ci(np.array(lift["good"]), np.array(lift["icm"]))  # icm: the baseline with the most
+    assert lo > 0
+    assert line.endswith(f"0.3 against icm 0.1, dis 0.00333; good - icm = +0.2, 95 % CI [{lo:+.3g}, {hi:+.3g}]"), line
+    assert "holds" not in line and "met" not in line  # a readout, not a verdict
+    assert "**does not hold**: 0 of 3" in claims(out)["claim 1, good lifts"]  # the claims are as before

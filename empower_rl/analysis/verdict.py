@@ -133,7 +133,22 @@ def decide(seeds: dict[str, list[Seed]], candidates: Sequence[str], baselines: S
         out.append(f"- claim 2, {m} beats the baselines: {state}**{word}**: {means[m]:.3g} against {vs}; "
                    f"{m} - {best} = {means[m] - means[best]:+.3g}, "
                    + ("no 95 % CI (a method with one seed)" if np.isnan(lo) else f"95 % CI [{lo:+.3g}, {hi:+.3g}]"))
+        out.append(lift_line(seeds, m, baselines, state))
     return out
+
+
+def lift_line(seeds: dict[str, list[Seed]], m: str, baselines: Sequence[str], state: str) -> str:
+    """The paper's own readout (its Figure 3 plots the lifting reward in training), beside the
+    claims and not one of them: ``m``'s mean lift reward per step against each baseline's, and the
+    95 % bootstrap CI of ``m`` less the baseline with the most (seeds that logged none left out)."""
+    lifts = {x: np.array([s.lift for s in seeds[x] if not np.isnan(s.lift)]) for x in (m, *baselines)}
+    mean = {x: float(v.mean()) if len(v) else float("nan") for x, v in lifts.items()}
+    best = max(baselines, key=lambda x: -np.inf if np.isnan(mean[x]) else mean[x])
+    lo, hi = difference_ci(lifts[m], lifts[best])
+    vs = ", ".join(f"{x} {num(mean[x])}" for x in baselines)
+    return (f"- the paper's readout, {m}'s lift reward per step (last 10 % of frames; not a declared claim): "
+            f"{state}{num(mean[m])} against {vs}; {m} - {best} = {mean[m] - mean[best]:+.3g}, "
+            + ("no 95 % CI (a method with fewer than two seeds)" if np.isnan(lo) else f"95 % CI [{lo:+.3g}, {hi:+.3g}]"))
 
 
 def num(x: float) -> str:
