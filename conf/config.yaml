@@ -32,8 +32,10 @@ evaluation:               # the deterministic policy: extrinsic return and succe
   episodes: 10            # a skill run: per skill (and per-skill metrics, empower_rl/evaluate.py)
   video: false            # true: a GIF of one episode (each skill's) at each evaluation, under
                           # <run dir>/videos and in W&B (offscreen rendering, MUJOCO_GL=egl)
-  sampled: false          # true: also the same episodes with sampled actions (eval/sampled/...: what
-                          # the noisy policy does; its own generator, training unchanged; issue 26)
+  sampled: true           # also the same episodes with sampled actions (eval/sampled/...: what the
+                          # noisy policy does; its own generator, training unchanged): in the confirmation
+                          # they scored lifts in six runs whose deterministic evaluations were 0
+                          # (docs/results/screen_box.md); false: the deterministic episodes only
 progress: true            # the console progress bar
 
 hydra:

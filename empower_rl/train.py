@@ -78,7 +78,7 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
     with signals:  # through shutdown too: a second signal exits at once even if shutdown hangs
         try:
             collector = force_exit.collector = start_collector(cfg, env_cfg, algorithm, frames=frames)
-            evaluate = (Evaluator(env_cfg, episodes=ev.episodes, seed=cfg.seed + 1, sampled=ev.get("sampled", False))
+            evaluate = (Evaluator(env_cfg, episodes=ev.episodes, seed=cfg.seed + 1, sampled=ev.get("sampled", True))
                         if ev.every_frames else None)
             logger.open_progress()  # after the workers started: one bar, not broken by their start-up
             batches = iter(collector)
