@@ -82,6 +82,7 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
         object_mass: float = 2.0,
         obj_range: float = 0.15,
         settle_substeps: int = 20,
+        impratio: float = 10.0,
         object_rotation: str = DEFAULT_OBJECT_ROTATION,
         **kwargs: Any,
     ):
@@ -96,6 +97,13 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
             obj_range: half-width (m) of the square the object's reset position is drawn
                 from, around the gripper's start, as FetchPickAndPlace does.
             settle_substeps: physics steps run at reset so the object rests on the table.
+            impratio: MuJoCo's ratio of frictional to normal constraint impedance (``opt.impratio``).
+                10 (the default here since the first version) stills the standing cylinder's
+                last 1e-4 rad/step of rocking, but grasps creep in the fingers 3.5 times as
+                much as with gymnasium-robotics' 1 (measured: a scripted 0.15 m lift and hold of the
+                box, the gripper-to-box distance over steps 30-49 of the episode grows
+                0.0026 -> 0.0045 m at 10, 0.0015 -> 0.0021 m at 1; issue 26, the reward's
+                0.01 m centre condition; docs/envs.md).
             object_rotation: how ``object_state`` carries the object's rotation: ``"matrix"``
                 (two columns of the rotation matrix, 15-D, continuous) or ``"euler"`` (the
                 Fetch observation's XYZ angles, 12-D, the paper's reading; they jump at ±π
@@ -107,6 +115,9 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
         self.grasp_distance = grasp_distance
         self.object_mass = object_mass
         self.settle_substeps = settle_substeps
+        if not impratio > 0:
+            raise ValueError(f"impratio: must be > 0 (MuJoCo's opt.impratio; 1 is gymnasium-robotics'), got {impratio!r}")
+        self.impratio = float(impratio)
         self.object_rotation = check_rotation(object_rotation)
         initial_qpos = {
             "robot0:slide0": 0.405,
@@ -152,9 +163,10 @@ class FetchLiftEnv(FetchTaskMixin, MujocoFetchEnv):
         # One contact point per convex pair lets a standing cylinder rock and spin on the
         # table; multi-point convex collision keeps it at rest.
         spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_MULTICCD)
-        # A stiffer friction cone (default impratio 1) stops the last 1e-4 rad/step of
-        # rocking of the standing cylinder, and lets grasps slip less.
-        spec.option.impratio = 10.0
+        # A stiffer friction cone (MuJoCo's and gymnasium-robotics' impratio is 1) stops the
+        # last 1e-4 rad/step of rocking of the standing cylinder; grasps creep more with it
+        # (measured, see ``impratio`` above).
+        spec.option.impratio = self.impratio
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         self._model_names = self._utils.MujocoModelNames(self.model)

@@ -286,3 +286,48 @@ def test_the_registry_is_read_off_the_task_classes_and_lengths_can_be_overridden
     env.reset(seed=0)
     truncated = [env.step(env.action_space.sample())[3] for _ in range(7)]
     assert truncated == [False] * 6 + [True]
+
+
+def hold_creep(impratio: float, seeds=range(3)) -> float:
+    """Mean growth of the gripper-to-box distance (m) over steps 30-49 of a scripted 0.15 m
+    lift and hold of the box (the controller lifts by step ~25, then holds)."""
+    from envs.scripted import FetchLiftController
+
+    env = envs.make("EmpowerRL/FetchBox-v0", impratio=impratio)
+    creep = []
+    try:
+        assert env.unwrapped.model.opt.impratio == impratio
+        for seed in seeds:
+            obs, _ = env.reset(seed=seed)
+            policy, distance = FetchLiftController(lift=0.15), []
+            for _ in range(50):
+                obs, _, _, _, info = env.step(policy(obs))
+                distance.append(float(info["grip_distance"]))
+            creep.append(distance[-1] - distance[30])
+    finally:
+        env.close()
+    return float(np.mean(creep))
+
+
+def test_impratio_sets_the_friction_cone_and_gymnasium_robotics_one_holds_a_grasp_tighter():
+    """Measured 2026-12-23 (issue 26): over seeds 0-2 the held box drifts 1.9 mm in the fingers
+    over 19 steps at impratio 10 (the default), 0.5 mm at 1 (gymnasium-robotics' value)."""
+    tight, default = hold_creep(1.0), hold_creep(10.0)
+    assert 0 <= tight < 0.001 < default < 0.003, (tight, default)
+    with pytest.raises(ValueError, match=r"impratio: must be > 0 .* got 0"):
+        envs.make("EmpowerRL/FetchBox-v0", impratio=0)
+
+
+def test_impratio_reaches_the_batched_backend_model():
+    from empower_rl.batched import BatchedEnv
+
+    env = BatchedEnv("EmpowerRL/FetchBox-v0", 2, kwargs={"impratio": 1.0})
+    try:
+        assert env.model.opt.impratio == 1.0
+    finally:
+        env.close()
+    env = BatchedEnv("EmpowerRL/FetchBox-v0", 2)
+    try:
+        assert env.model.opt.impratio == 10.0  # today's default
+    finally:
+        env.close()

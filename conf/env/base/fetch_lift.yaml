@@ -12,6 +12,8 @@ max_episode_steps: null   # null: the task's own episode length (its class's MAX
 kwargs:                   # constructor keywords of the task (reward_scale, height_threshold, ...)
   object_rotation: matrix # object_state's rotation: matrix (two columns, 15-D, continuous) or euler
                           # (XYZ angles, 12-D, the paper's reading: jumps of 2 pi at +-pi; envs/common.py)
+  impratio: 10.0          # MuJoCo's friction-cone impedance ratio: 10 stills the standing cylinder; a held
+                          # box creeps 3.5x as much in the fingers as at gymnasium-robotics' 1 (envs/fetch_lift.py)
 policy_keys: [observation]   # what the policy and critic read
 info_keys: [is_success, object_height, grasp, contact]
 success_key: is_success
