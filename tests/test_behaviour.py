@@ -44,6 +44,17 @@ def test_readouts_count_each_envs_first_episode_by_hand():
     assert rows["policy scale[1] mean"] == "0.250"
 
 
+def test_the_raised_episodes_that_end_off_the_grasp_centre_are_counted_by_hand():
+    td = rollout()
+    # env 0's episode ends at step 2 (0.02 m off), env 1's at step 3 (0.015 m off); env 1 raised it 6 cm
+    td["next", "grip_distance"] = torch.tensor([[0.0, 0.0, 0.02, 0.0], [0.0, 0.0, 0.0, 0.015]])[..., None]
+    rows = behaviour.readouts(td, "is_success", grasp_distance=0.01)
+    assert rows["gripper-to-object distance at the end, median (m)"] == "0.015"  # torch's lower median of 0.02, 0.015
+    assert rows["of those, ending 1 cm or more off its centre"] == "1"  # env 1: raised, and 1.5 cm off
+    assert behaviour.readouts(td, "is_success", grasp_distance=0.02)["of those, ending 2 cm or more off its centre"] == "0"
+    assert "gripper-to-object distance at the end, median (m)" not in behaviour.readouts(td, "is_success")
+
+
 def test_a_task_without_contacts_or_success_leaves_those_rows_out():
     td = rollout()
     for key in ("contact", "grasp", "object_height", "is_success"):
@@ -59,6 +70,9 @@ def test_report_on_the_tiny_run_plays_both_modes(tiny_run, capsys):
     assert "at 200 frames (fetch_box), 3 episodes from the same start states (seed 0)" in out
     rows = {line.split("|")[1].strip(): line.split("|")[2:4] for line in out.splitlines() if line.startswith("| ")}
     assert rows["episodes with lift reward"][0].strip().endswith("of 3")
+    # a Fetch lifting task: the reward's other condition, the gripper-to-box distance, in both columns
+    assert all(float(v) > 0 for v in rows["gripper-to-object distance at the end, median (m)"])
+    assert "of those, ending 1 cm or more off its centre" in rows
     # Fetch's 4 action dimensions, each with its mean, contact-step mean and scale, in both columns
     assert all(f"action[{k}] mean" in rows and f"policy scale[{k}] mean" in rows for k in range(4))
     assert all(v.strip() not in ("", "–") for v in rows["policy scale[3] mean"])

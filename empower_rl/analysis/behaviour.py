@@ -8,10 +8,14 @@ policy (what ``eval/success_rate`` scores) and then the same start states with s
 mode it prints: success at the episode's end and the extrinsic return (as the evaluation logs
 them), the episodes that earned any lift reward, the fraction of steps with finger contact and
 with a grasp (both fingers), the object's highest point per episode (median, and the episodes
-that raised it 5 cm), and per action dimension the mean action, the mean over contact steps and
+that raised it 5 cm; on the Fetch lifting tasks also the gripper-to-object distance at the end and
+the raised episodes that end outside the reward's 0.01 m of the centre), and per action dimension
+the mean action, the mean over contact steps and
 the policy's mean scale (on Fetch, dimensions 0-2 move the gripper in x, y, z and 3 closes the
 fingers when negative). Issue 26: at 500k frames the Empowerment+ICM arms' mean policy grasps the
-box and holds it on the table (z downward, fingers closed); their lifts come from the samples.
+box and holds it on the table (z downward, fingers closed); their lifts come from the samples. At
+1M (seed 0) two arms' mean policies lift the box to 0.5 m and end every raised episode off its
+centre: the box slips in the grasp (docs/results/screen_box.md).
 """
 
 from __future__ import annotations
@@ -25,11 +29,16 @@ import torch
 from tensordict import TensorDictBase
 
 RAISED = 0.05  # m: an episode that lifted the object this far above its rest height
+#: what the Fetch lifting tasks' reward reads besides the height: the gripper-to-object distance
+GRIP = "grip_distance"
 
 
-def readouts(rollout: TensorDictBase, success_key: str | None) -> dict[str, str]:
+def readouts(rollout: TensorDictBase, success_key: str | None, *, grasp_distance: float | None = None) -> dict[str, str]:
     """The rows of one mode, ``{readout: value}``, over each env's first episode of ``rollout``
-    [E, T]; a readout whose key the task does not log is left out."""
+    [E, T]; a readout whose key the task does not log is left out. With ``grasp_distance`` (the
+    Fetch lifting reward's condition) and ``grip_distance`` in the rollout: the distance at the
+    episode's end, and the raised episodes that end farther than that from the object's centre
+    (lifted, but unpaid)."""
     from empower_rl.evaluate import first_episode, rollout_metrics
 
     valid, _ = first_episode(rollout)
@@ -54,6 +63,12 @@ def readouts(rollout: TensorDictBase, success_key: str | None) -> dict[str, str]
         top = nxt.get("object_height").reshape(valid.shape).masked_fill(~valid, float("-inf")).amax(-1)
         rows["object's highest point, median (m)"] = f"{float(top.median()):.3g}"
         rows[f"episodes raising it {RAISED * 100:.0f} cm"] = f"{int((top >= RAISED).sum())} of {episodes}"
+        if grasp_distance is not None and GRIP in keys:
+            _, last = first_episode(rollout)
+            end = nxt.get(GRIP).reshape(valid.shape)[torch.arange(episodes), last]
+            rows["gripper-to-object distance at the end, median (m)"] = f"{float(end.median()):.3g}"
+            off = (top >= RAISED) & (end >= grasp_distance)
+            rows[f"of those, ending {grasp_distance * 100:g} cm or more off its centre"] = f"{int(off.sum())}"
     action = rollout.get("action")  # [E, T, A]
     contact = steps("contact") if "contact" in keys else None
     for k in range(action.shape[-1]):
@@ -66,6 +81,29 @@ def readouts(rollout: TensorDictBase, success_key: str | None) -> dict[str, str]
     return rows
 
 
+def with_grip_distance(env_cfg: dict) -> tuple[dict, float | None]:
+    """``env_cfg`` with ``grip_distance`` among its info keys, and the task's reward distance,
+    for a Fetch lifting task (whose info carries it); else ``env_cfg`` as it is and None."""
+    import importlib
+
+    from envs import TASKS
+    from envs.fetch_lift import FetchLiftEnv
+
+    task = TASKS.get(env_cfg.get("task"))
+    if task is None:
+        return env_cfg, None
+    module, name = task.entry_point.split(":")
+    cls = getattr(importlib.import_module(module), name)
+    if not issubclass(cls, FetchLiftEnv):
+        return env_cfg, None
+    import inspect
+
+    default = inspect.signature(FetchLiftEnv.__init__).parameters["grasp_distance"].default
+    grasp = float((env_cfg.get("kwargs") or {}).get("grasp_distance", default))
+    keys = list(dict.fromkeys([*(env_cfg.get("info_keys") or ()), GRIP]))
+    return {**env_cfg, "info_keys": keys}, grasp
+
+
 def report(run_dir: Path, *, episodes: int, seed: int) -> str:
     """The Markdown table of both modes for the run in ``run_dir``."""
     from torchrl.envs.utils import ExplorationType
@@ -74,11 +112,12 @@ def report(run_dir: Path, *, episodes: int, seed: int) -> str:
     from empower_rl.evaluate import Evaluator
 
     run = load_run(run_dir, reward=False)
-    evaluator = Evaluator(run.env, episodes=episodes, seed=seed)
+    env_cfg, grasp = with_grip_distance(run.env)
+    evaluator = Evaluator(env_cfg, episodes=episodes, seed=seed)
     try:
-        deterministic = readouts(evaluator.rollout(run.policy), run.env.get("success_key"))
+        deterministic = readouts(evaluator.rollout(run.policy), run.env.get("success_key"), grasp_distance=grasp)
         sampled = readouts(evaluator.rollout(run.policy, exploration=ExplorationType.RANDOM),
-                           run.env.get("success_key"))
+                           run.env.get("success_key"), grasp_distance=grasp)
     finally:
         evaluator.close()
     lines = [f"{run_dir} at {run.frames:,} frames ({run.env.get('name', run.env.get('task'))}), "
