@@ -1,0 +1,7 @@
+- experiment=confirm_box
+- preset=disagreement
+- seed=0
+- collector.total_frames=2000000
+- logger=csv
+- progress=false
+- resume=/root/runs/confirm_box/disagreement-s0
