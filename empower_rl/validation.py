@@ -35,6 +35,7 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("env.num_envs", POSITIVE_INT),
     ("env.max_episode_steps", POSITIVE_INT.or_null()),  # null: the task's own (envs.episode_steps)
     ("env.threads", POSITIVE_INT),
+    ("env.kwargs.impratio", POSITIVE),  # MuJoCo's opt.impratio of the Fetch lifting tasks
     ("seed", NON_NEGATIVE_INT),
     ("checkpoint_every_frames", POSITIVE_INT.or_null()),
     ("checkpoint_every_minutes", Rule("a positive number of minutes", POSITIVE.accepts).or_null()),
