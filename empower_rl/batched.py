@@ -15,7 +15,6 @@ compiles it), its constants (initial state, reward settings) and its methods.
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
@@ -56,8 +55,7 @@ def check_task(task: str, *, name: str | None = None) -> None:
 
 
 def _template(task: str, kwargs: Mapping[str, Any]):
-    module, name = TASKS[task].entry_point.split(":")
-    return getattr(importlib.import_module(module), name)(**dict(kwargs))
+    return TASKS[task].env_class()(**dict(kwargs))
 
 
 class BatchedEnv(EnvBase):

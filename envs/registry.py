@@ -36,6 +36,13 @@ class Task:
         return cls(env_class.TASK_ID, f"{env_class.__module__}:{env_class.__qualname__}",
                    env_class.MAX_EPISODE_STEPS, batched=steps_batched(env_class))
 
+    def env_class(self) -> type:
+        """The class behind :attr:`entry_point`."""
+        import importlib
+
+        module, name = self.entry_point.split(":")
+        return getattr(importlib.import_module(module), name)
+
 
 TASKS: dict[str, Task] = {
     t.id: t

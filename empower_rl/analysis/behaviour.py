@@ -41,7 +41,7 @@ def readouts(rollout: TensorDictBase, success_key: str | None, *, grasp_distance
     (lifted, but unpaid)."""
     from empower_rl.evaluate import first_episode, rollout_metrics
 
-    valid, _ = first_episode(rollout)
+    valid, last = first_episode(rollout)
     nxt = rollout.get("next")
     keys = set(nxt.keys())
     episodes = rollout.shape[0]
@@ -64,7 +64,6 @@ def readouts(rollout: TensorDictBase, success_key: str | None, *, grasp_distance
         rows["object's highest point, median (m)"] = f"{float(top.median()):.3g}"
         rows[f"episodes raising it {RAISED * 100:.0f} cm"] = f"{int((top >= RAISED).sum())} of {episodes}"
         if grasp_distance is not None and GRIP in keys:
-            _, last = first_episode(rollout)
             end = nxt.get(GRIP).reshape(valid.shape)[torch.arange(episodes), last]
             rows["gripper-to-object distance at the end, median (m)"] = f"{float(end.median()):.3g}"
             off = (top >= RAISED) & (end >= grasp_distance)
@@ -84,20 +83,14 @@ def readouts(rollout: TensorDictBase, success_key: str | None, *, grasp_distance
 def with_grip_distance(env_cfg: dict) -> tuple[dict, float | None]:
     """``env_cfg`` with ``grip_distance`` among its info keys, and the task's reward distance,
     for a Fetch lifting task (whose info carries it); else ``env_cfg`` as it is and None."""
-    import importlib
+    import inspect
 
     from envs import TASKS
     from envs.fetch_lift import FetchLiftEnv
 
     task = TASKS.get(env_cfg.get("task"))
-    if task is None:
+    if task is None or not issubclass(task.env_class(), FetchLiftEnv):
         return env_cfg, None
-    module, name = task.entry_point.split(":")
-    cls = getattr(importlib.import_module(module), name)
-    if not issubclass(cls, FetchLiftEnv):
-        return env_cfg, None
-    import inspect
-
     default = inspect.signature(FetchLiftEnv.__init__).parameters["grasp_distance"].default
     grasp = float((env_cfg.get("kwargs") or {}).get("grasp_distance", default))
     keys = list(dict.fromkeys([*(env_cfg.get("info_keys") or ()), GRIP]))

@@ -235,12 +235,13 @@ def train_section(env: str, frames: int, cores: int,
         f"batched, {cores} workers x 1 thread": ["env.backend=batched", "env.threads=1"],
         f"batched, 1 process x {cores} threads": ["env.backend=batched", "collector.num_workers=1", f"env.threads={cores}"],
     }
-    runs = {f"PPO, reward={r}, {name}": [f"reward={r}", *o] for r in ("none", "empowerment_icm") for name, o in layouts.items()}
-    # the default job with its reward networks trained before PPO's epochs, the workers waiting (issue 27),
-    # the row before it
-    default = DEFAULT_JOB.format(cores=cores)
-    before = {default + ", overlap_reward_train=false": [*runs[default], "algorithm.overlap_reward_train=false"]}
-    runs = {k: v for name, o in runs.items() for k, v in ({**before, name: o} if name == default else {name: o}).items()}
+    runs: dict[str, list[str]] = {}
+    for r in ("none", "empowerment_icm"):
+        for name, o in layouts.items():
+            row = f"PPO, reward={r}, {name}"
+            if row == DEFAULT_JOB.format(cores=cores):  # before it: its reward networks trained before PPO's
+                runs[row + ", overlap_reward_train=false"] = [f"reward={r}", *o, "algorithm.overlap_reward_train=false"]
+            runs[row] = [f"reward={r}", *o]
 
     def timed(name: str, overrides: list[str]) -> float:
         rate, seconds = train_run(env, overrides, frames)
