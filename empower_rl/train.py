@@ -25,10 +25,11 @@ import os
 import signal
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 
@@ -90,7 +91,8 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                 if batch is None:
                     break
                 # -- rewards + update
-                batch, metrics = update(batch.to(cfg.device), reward, algorithm, frames=frames, timer=timer)
+                batch, metrics = update(batch.to(cfg.device), reward, algorithm, frames=frames, timer=timer,
+                                        threads=cfg.get("update_threads"))
                 frames += batch.numel()
                 last = frames >= col.total_frames
                 # a checkpoint due (both periods advance)? then what the update deferred is done now
@@ -302,6 +304,22 @@ def collect_beside(batches, collector, saver: Checkpointer, algorithm: Algorithm
     return batch, collected
 
 
+@contextlib.contextmanager
+def torch_threads(n: int | None) -> Iterator[None]:
+    """Run the block on ``n`` torch intra-op threads, then go back to the process's count
+    (TorchRL's collector set it: cores minus workers, at least 1); None: leave it alone. The
+    update is the phase where a synchronous collector's workers wait, so their cores are free."""
+    if n is None:
+        yield
+        return
+    before = torch.get_num_threads()
+    torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
 def settle(algorithm: Algorithm, timer: Timer) -> dict[str, float]:
     """Do the work the algorithm's last update deferred, now (timed as ``reward_train``); its
     metrics (none when nothing was deferred)."""
@@ -313,16 +331,18 @@ def settle(algorithm: Algorithm, timer: Timer) -> dict[str, float]:
 
 
 def update(batch: TensorDictBase, reward, algorithm: Algorithm, *, frames: int,
-           timer: Timer | None = None) -> tuple[TensorDictBase, dict[str, float]]:
+           timer: Timer | None = None, threads: int | None = None) -> tuple[TensorDictBase, dict[str, float]]:
     """Intrinsic rewards on the collected batch (statistics folded in once per batch; timed as
     ``reward_compute`` on ``timer``), then the algorithm's update, which trains the reward
-    networks too (``reward_data``) and reports its own phases (empower_rl/timing.py)."""
+    networks too (``reward_data``) and reports its own phases (empower_rl/timing.py); the
+    update runs on ``threads`` torch threads (``update_threads``; None: as the process is)."""
     # non-finite values stop the run where they first appear (guards.py), before a reward
     # or a loss reads them and before a NaN weight is ever checkpointed
     check_finite(batch, where="collected batch", frames=frames)
     with (timer or Timer())("reward_compute"):
         batch = reward.apply(batch, frames=frames)
-    metrics = algorithm.update(batch, frames=frames)
+    with torch_threads(threads):
+        metrics = algorithm.update(batch, frames=frames)
     check_finite(metrics, where="losses", frames=frames, prefix="loss/")
     return batch, metrics
 

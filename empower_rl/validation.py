@@ -44,6 +44,7 @@ RULES: tuple[tuple[str, Rule], ...] = (
     ("evaluation.video", BOOL),
     ("evaluation.sampled", BOOL),
     ("progress", BOOL),
+    ("update_threads", POSITIVE_INT.or_null()),  # null: TorchRL's (train.update)
     ("checkpoint_replay", BOOL),
 )
 

@@ -58,6 +58,8 @@ TABLE = [
     (["bound.activation=sigmoid"], "bound.activation=sigmoid: choose one of relu, elu, tanh, silu"),
     ([SAC, "algorithm.reward_train=replay"], "algorithm.reward_train=replay: choose one of sample, batch"),
     ([*HER, "algorithm.reward_train=epoch"], "algorithm.reward_train=epoch: choose one of sample, batch"),
+    ([SAC, "algorithm.loss_impl=fast"], "algorithm.loss_impl=fast: choose one of torchrl, lean"),
+    (["update_threads=0"], "update_threads=0: must be a positive integer or null"),
     (["seed=[1"], "seed=[1: not an override Hydra parses"),
     # budgets and rates
     (["collector.total_frames=0"], "collector.total_frames=0: must be a positive integer"),

@@ -39,6 +39,13 @@ def test_sac_section_runs_each_schedule_beside_ppo_and_breaks_a_batch_down(tmp_p
     assert "of PPO's rate" in printed and "| SAC, reward_train=batch |" in printed
 
 
+def test_sac_variants_name_their_rows_by_their_overrides():
+    rows = bench.sac_section("fetch_sphere", 300, 200, {}, ["algorithm.reward_train=batch",
+                             "algorithm.reward_train=batch algorithm.loss_impl=lean update_threads=2"], ["debug=tiny"])
+    assert list(rows) == ["SAC, reward_train=batch", "SAC, reward_train=batch, loss_impl=lean, update_threads=2",
+                          "PPO, reward=empowerment_icm (the default job's algorithm)"]
+
+
 def test_phase_table_shares_the_every_batch_phases_and_lists_the_sporadic_ones_apart():
     """Columns in the order the phases run (empower_rl/timing.py), those a run never logged left
     out; the total is theirs with ``other``; a checkpoint is seconds each, not a share."""

@@ -10,7 +10,7 @@ training on the samples are :class:`empower_rl.algorithms.replay.ReplayLearner`'
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import torch
 from tensordict import TensorDictBase
@@ -22,7 +22,7 @@ from torchrl.objectives import SACLoss, SoftUpdate
 from empower_rl.algorithms.base import loss_metrics
 from empower_rl.algorithms.replay import FilledRows, ReplayLearner, RewardTrain
 from empower_rl.constraints import NUMBER, Discount, Layers, NonNegativeInt, Positive, PositiveInt, Rule
-from empower_rl.keys import ACTION, OBSERVATION
+from empower_rl.keys import ACTION, OBSERVATION, REWARD
 from empower_rl.nets import in_features, tanh_normal_actor
 
 #: the entropy the temperature steers towards: a number, or auto (-dim(action))
@@ -31,6 +31,10 @@ TargetEntropy = Annotated[float | str, Rule("auto or a finite number", lambda v:
 # metric name -> SACLoss output key
 _LOGGED = {"loss/actor": "loss_actor", "loss/qvalue": "loss_qvalue", "loss/alpha": "loss_alpha",
            "train/alpha": "alpha", "train/entropy": "entropy"}
+
+#: who computes SAC's losses: "torchrl" (``SACLoss`` itself) or "lean" (the same losses on the
+#: same parameters, with plain tensors and both Q networks in one batched matmul)
+LossImpl = Literal["torchrl", "lean"]
 
 
 class SAC(ReplayLearner):
@@ -51,6 +55,9 @@ class SAC(ReplayLearner):
         reward_train: when they train: ``"sample"`` (on replay samples) or ``"batch"`` (once
             on each collected batch); rewards are recomputed on every sample either way
             (:class:`~empower_rl.algorithms.replay.ReplayLearner`).
+        loss_impl: ``"torchrl"``: ``SACLoss`` computes the losses; ``"lean"``: :meth:`lean_losses`,
+            the same losses of the same parameters and random draws without TorchRL's
+            bookkeeping (equal to ``SACLoss`` to float rounding, tests/test_sac_lean.py).
 
     Example:
         >>> sac = SAC(observation_spec=env.observation_spec, action_spec=env.action_spec,
@@ -78,6 +85,7 @@ class SAC(ReplayLearner):
         warmup_frames: NonNegativeInt = 10_000,
         reward_update_every: PositiveInt = 1,
         reward_train: RewardTrain = "sample",
+        loss_impl: LossImpl = "torchrl",
         device: str | torch.device = "cpu",
     ) -> None:
         super().__init__(reward=reward, env=env, batch_size=batch_size, updates_per_frame=updates_per_frame,
@@ -86,7 +94,7 @@ class SAC(ReplayLearner):
         keys = list(policy_keys)
         n_in = sum(in_features(observation_spec, keys).values())
         n_act = action_spec.shape[-1]
-        self.buffer_size = buffer_size
+        self.buffer_size, self.loss_impl, self.policy_keys = buffer_size, loss_impl, keys
         #: what collector workers (sampling) and evaluation (the mode) run; it records
         #: ``action_log_prob``, ``loc`` and ``scale``, which the empowerment bounds read
         self.policy = tanh_normal_actor(in_keys=keys, n_in=n_in, action_spec=action_spec, hidden=hidden,
@@ -111,11 +119,68 @@ class SAC(ReplayLearner):
         return TensorDictReplayBuffer(storage=LazyTensorStorage(self.buffer_size, device=self.device),
                                       batch_size=self.batch_size, checkpointer=FilledRows())
 
+    def losses(self, sample: TensorDictBase) -> Mapping[str, torch.Tensor]:
+        """SAC's losses on ``sample`` (``loss_actor``, ``loss_qvalue``, ``loss_alpha``) and
+        the ``alpha`` and ``entropy`` it logs, computed as ``loss_impl`` says."""
+        return self.loss(sample) if self.loss_impl == "torchrl" else self.lean_losses(sample)
+
+    def lean_losses(self, sample: TensorDictBase) -> dict[str, torch.Tensor]:
+        """``SACLoss``'s losses (version 2, ``l2``, TD(0) target, mean reduction) on the same
+        parameters, with the same random draws in the same order (the next state's action
+        first, then the actor's), written with plain tensors: both Q networks (stacked, as
+        SACLoss keeps them) run as one batched matmul per layer, and nothing is copied into
+        tensordicts. ``SACLoss`` spends ~11 ms of a step's forward where its network passes
+        take ~4 (docs/benchmarks.md, "SAC with intrinsic rewards")."""
+        loss = self.loss
+        obs = torch.cat([sample.get(k) for k in self.policy_keys], -1)
+        next_obs = torch.cat([sample.get(("next", k)) for k in self.policy_keys], -1)
+        alpha = loss._alpha  # exp(log_alpha), no gradient (SACLoss's own property)
+        q_params, target_params = loss.qvalue_network_params, loss.target_qvalue_network_params
+        with torch.no_grad():
+            next_action, next_log_prob = self._draw(next_obs)
+            next_q = self._q(target_params, torch.cat([next_obs, next_action], -1))  # [2, B, 1]
+            next_value = (next_q - alpha * next_log_prob.unsqueeze(-1)).min(0)[0]
+            not_terminated = (~sample.get(("next", "terminated"))).int()
+            target = (sample.get(("next", REWARD)) + self.loss.value_estimator.gamma * not_terminated
+                      * next_value).squeeze(-1)
+        pred = self._q(q_params, torch.cat([obs, sample.get(ACTION)], -1)).squeeze(-1)  # [2, B]
+        loss_qvalue = (pred - target.expand_as(pred)).pow(2).sum(0).mean()
+        action, log_prob = self._draw(obs)
+        q_new = self._q(loss._cached_detached_qvalue_params, torch.cat([obs, action], -1))
+        loss_actor = (alpha * log_prob - q_new.min(0)[0].squeeze(-1)).mean()
+        log_prob = log_prob.detach()
+        loss_alpha = (-loss.log_alpha * (log_prob + loss.target_entropy)).mean()
+        return {"loss_actor": loss_actor, "loss_qvalue": loss_qvalue, "loss_alpha": loss_alpha,
+                "alpha": alpha, "entropy": -log_prob.mean()}
+
+    def _draw(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """A reparameterized action of the actor at ``obs`` and its log-probability, as the
+        actor's ``TanhNormal`` draws and scores it (``rsample``, then ``log_prob``)."""
+        net, head = (m.module for m in self.policy.module[0])
+        prob = self.policy.module[-1]
+        loc, scale = head(net(obs))
+        dist = prob.distribution_class(loc, scale, **prob.distribution_kwargs)
+        action = dist.rsample()
+        return action, dist.log_prob(action)
+
+    def _q(self, params: TensorDictBase, x: torch.Tensor) -> torch.Tensor:
+        """Both Q networks at ``x`` ``[B, in]``: ``[2, B, 1]``, each linear layer of the MLP as
+        one batched matmul over the stacked ``params`` (``[2, out, in]``), the activations as
+        the MLP applies them."""
+        x = x.expand(params.batch_size[0] if params.batch_size else 2, *x.shape)
+        for name, layer in self.qvalue.module.named_children():
+            if isinstance(layer, nn.Linear):
+                w, b = params.get(("module", name, "weight")), params.get(("module", name, "bias"))
+                x = torch.baddbmm(b.unsqueeze(-2), x, w.transpose(-1, -2))
+            else:
+                x = layer(x)
+        return x
+
     def step(self, sample: TensorDictBase) -> dict[str, float]:
         """One SAC step on ``sample`` ``[batch_size]``: Q, actor and temperature losses, one
-        Adam step on their sum (SACLoss detaches what each loss must not move), then the
-        Polyak update of the target Q networks."""
-        losses = self.loss(sample)
+        Adam step on their sum (each loss detaches what it must not move), then the Polyak
+        update of the target Q networks."""
+        losses = self.losses(sample)
         total = losses["loss_actor"] + losses["loss_qvalue"] + losses["loss_alpha"]
         self.optimizer.zero_grad()
         total.backward()

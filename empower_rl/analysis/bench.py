@@ -277,20 +277,24 @@ SPORADIC = ("evaluation", "checkpoint")
 
 
 def sac_section(env: str, frames: int, ppo_frames: int, phases: dict[str, list[dict[str, float]]],
-                schedules: list[str], overrides: list[str] = ()) -> dict[str, Callable[[], float]]:
-    """SAC + Empowerment+ICM under each ``reward_train`` schedule, its first batch only stored
+                variants: list[str], overrides: list[str] = ()) -> dict[str, Callable[[], float]]:
+    """SAC + Empowerment+ICM under each variant (a space-separated list of overrides, e.g.
+    ``"algorithm.reward_train=batch algorithm.loss_impl=lean"``), its first batch only stored
     (``warmup_frames`` = one batch), then PPO with the same reward, each run with ``overrides``
     too; each SAC run's per-phase seconds per batch are appended to ``phases``."""
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         per_batch = compose("config", overrides=[f"env={env}", *SAC, *overrides]).collector.frames_per_batch
 
-    def sac(schedule: str) -> float:
-        rate, seconds = train_run(env, [*SAC, *overrides, f"algorithm.reward_train={schedule}",
-                                        f"algorithm.warmup_frames={per_batch}"], frames)
-        phases.setdefault(f"SAC, reward_train={schedule}", []).append(seconds)
+    def sac(name: str, variant: list[str]) -> float:
+        rate, seconds = train_run(env, [*SAC, *overrides, *variant, f"algorithm.warmup_frames={per_batch}"], frames)
+        phases.setdefault(name, []).append(seconds)
         return rate
 
-    rows = {f"SAC, reward_train={schedule}": (lambda schedule=schedule: sac(schedule)) for schedule in schedules}
+    rows = {}
+    for variant in variants:
+        parts = variant.split()
+        name = "SAC, " + ", ".join(o.removeprefix("algorithm.") for o in parts)
+        rows[name] = lambda name=name, parts=parts: sac(name, parts)
     rows["PPO, reward=empowerment_icm (the default job's algorithm)"] = lambda: train_rate(
         env, ["reward=empowerment_icm", *overrides], ppo_frames)
     return rows
@@ -326,7 +330,7 @@ def sac_step_profile(env: str, updates: int) -> str:
         stamps.append(time.perf_counter())
         sac.update_reward(sample)
         stamps.append(time.perf_counter())
-        losses = sac.loss(sample)
+        losses = sac.losses(sample)
         total = losses["loss_actor"] + losses["loss_qvalue"] + losses["loss_alpha"]
         stamps.append(time.perf_counter())
         sac.optimizer.zero_grad()
@@ -400,6 +404,9 @@ def main(argv: list[str] | None = None) -> None:
                         help="frames per 'sac' SAC measurement (the first batch is only stored, and dropped)")
     parser.add_argument("--schedules", nargs="+", default=["sample", "batch"],
                         help="algorithm.reward_train values of the 'sac' section, the first the reference")
+    parser.add_argument("--sac-variants", nargs="+", metavar="OVERRIDES",
+                        help="instead of --schedules: each 'sac' row's overrides, space-separated in one "
+                             "argument (\"algorithm.reward_train=batch algorithm.loss_impl=lean\"), the first the reference")
     parser.add_argument("--sac-overrides", nargs="*", default=[],
                         help="config overrides of every 'sac' run (e.g. debug=tiny, for a quick check)")
     parser.add_argument("--sac-profile", type=int, default=0, metavar="UPDATES",
@@ -417,7 +424,8 @@ def main(argv: list[str] | None = None) -> None:
         "collect": lambda: collect_section(args.env, args.batches, args.cores),
         "train": lambda: train_section(args.env, args.frames, args.cores, train_phases),
         "sb3": lambda: sb3_section(args.env, args.frames),
-        "sac": lambda: sac_section(args.env, args.sac_frames, args.frames, phases, args.schedules,
+        "sac": lambda: sac_section(args.env, args.sac_frames, args.frames, phases,
+                                   args.sac_variants or [f"algorithm.reward_train={s}" for s in args.schedules],
                                    args.sac_overrides),
     }
     phases: dict[str, list[dict[str, float]]] = {}  # the sac section's runs
