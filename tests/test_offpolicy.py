@@ -383,7 +383,8 @@ def test_resumed_offpolicy_run_keeps_its_replay_buffer(make_cfg, tmp_path):
 
 
 @pytest.mark.slow
-def test_sac_learns_pendulum():
+@pytest.mark.parametrize("loss_impl", ["lean"])  # conf/algorithm/sac.yaml's; torchrl's is tests/test_sac_lean.py's twin
+def test_sac_learns_pendulum(loss_impl):
     """End to end on a classic continuous task with a dense reward: SAC swings Pendulum up
     within a few thousand steps.
 
@@ -395,7 +396,8 @@ def test_sac_learns_pendulum():
     of an episode or two). A random policy scores -1,213..-1,120 on these episodes (5
     seeds). The threshold, -700, lies midway between the two: 400 under the worst trained
     seed, 420 over the best random one. The test's former settings (256x256, lr 3e-4)
-    scored -1,116 at 6,000 frames, not yet swung up, on every machine."""
+    scored -1,116 at 6,000 frames, not yet swung up, on every machine. Measured with
+    ``loss_impl=torchrl``; ``lean`` computes the same losses to float rounding."""
     from empower_rl.algorithms.sac import SAC
     from empower_rl.evaluate import Evaluator
 
@@ -403,7 +405,8 @@ def test_sac_learns_pendulum():
     pendulum = {"task": "Pendulum-v1", "max_episode_steps": 200}
     train_env = make_env(pendulum, num_envs=2, seed=0)
     sac = SAC(observation_spec=train_env.observation_spec, action_spec=train_env.action_spec,
-              policy_keys=["observation"], warmup_frames=1000, updates_per_frame=1.0, hidden=(64, 64), lr=1e-3)
+              policy_keys=["observation"], warmup_frames=1000, updates_per_frame=1.0, hidden=(64, 64), lr=1e-3,
+              loss_impl=loss_impl)
     evaluator = Evaluator(pendulum, episodes=10, seed=123)
     try:
         for _ in range(15):  # 6,000 frames, 5,000 SAC steps

@@ -17,6 +17,7 @@ reward_train: sample      # when the reward networks train: sample = on replay s
                           # per 3,000-frame batch, ~half of SAC's time); batch = once on each collected batch,
                           # as PPO does (3 of 1,000), the samples only evaluated. Every sample's rewards are
                           # recomputed by the current networks either way (docs/offpolicy.md, docs/benchmarks.md)
-loss_impl: torchrl         # who computes SAC's losses: torchrl (SACLoss) or lean (the same losses of the same
-                          # parameters and draws in plain tensors, both Q networks in one batched matmul;
-                          # equal to SACLoss to float rounding, tests/test_sac_lean.py; docs/benchmarks.md)
+loss_impl: lean           # who computes SAC's losses: lean (the same losses of the same parameters and draws
+                          # as SACLoss, in plain tensors, both Q networks in one batched matmul; equal to
+                          # SACLoss to float rounding, tests/test_sac_lean.py; its steps 1.16x faster,
+                          # docs/benchmarks.md) or torchrl (SACLoss itself, the reading before 2026-12-23)
