@@ -37,7 +37,7 @@ evaluation:               # the deterministic policy: extrinsic return and succe
                           # they scored lifts in six runs whose deterministic evaluations were 0
                           # (docs/results/screen_box.md); false: the deterministic episodes only
 progress: true            # the console progress bar
-update_threads: null      # torch threads of the trainer during the algorithm's update, while the
+update_threads: null      # torch threads of the trainer during the rewards and the update, while the
                           # collector's workers wait; null: TorchRL's choice for the whole run (cores
                           # minus workers, at least 1: one thread on 2 cores). 2 on 2 cores: SAC's
                           # steps 1.25x faster with one job (docs/benchmarks.md); a sweep whose jobs

@@ -334,14 +334,14 @@ def update(batch: TensorDictBase, reward, algorithm: Algorithm, *, frames: int,
            timer: Timer | None = None, threads: int | None = None) -> tuple[TensorDictBase, dict[str, float]]:
     """Intrinsic rewards on the collected batch (statistics folded in once per batch; timed as
     ``reward_compute`` on ``timer``), then the algorithm's update, which trains the reward
-    networks too (``reward_data``) and reports its own phases (empower_rl/timing.py); the
-    update runs on ``threads`` torch threads (``update_threads``; None: as the process is)."""
+    networks too (``reward_data``) and reports its own phases (empower_rl/timing.py); both
+    run on ``threads`` torch threads (``update_threads``; None: as the process is)."""
     # non-finite values stop the run where they first appear (guards.py), before a reward
     # or a loss reads them and before a NaN weight is ever checkpointed
     check_finite(batch, where="collected batch", frames=frames)
-    with (timer or Timer())("reward_compute"):
-        batch = reward.apply(batch, frames=frames)
     with torch_threads(threads):
+        with (timer or Timer())("reward_compute"):
+            batch = reward.apply(batch, frames=frames)
         metrics = algorithm.update(batch, frames=frames)
     check_finite(metrics, where="losses", frames=frames, prefix="loss/")
     return batch, metrics

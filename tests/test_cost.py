@@ -167,7 +167,7 @@ def test_measure_trains_one_job_of_a_kind_and_prices_it_at_its_rate():
 @pytest.mark.parametrize("args, message", [
     (["--rate", "fetch_box/ppo/icm"], "--rate fetch_box/ppo/icm: expected KIND_PATTERN=FRAMES_PER_S"),
     (["--rate", "*=-3"], "--rate *=-3: expected KIND_PATTERN=FRAMES_PER_S"),
-    (["--experiments", "fig9"], "--experiments fig9: no such experiment; choose from confirm_box, fig3a_box"),
+    (["--experiments", "fig9"], "--experiments fig9: no such experiment; choose from confirm_box, confirm_cylinder, confirm_sphere, fig3a_box"),
     (["--runs", "/nonexistent/runs"], "--runs /nonexistent/runs: no such directory"),
     (["--measure", "0"], "--measure 0: expected a positive number of frames"),
     (["--parallel", "0"], "--parallel 0: expected a positive integer"),

@@ -242,6 +242,8 @@ def train_section(env: str, frames: int, cores: int,
             if row == DEFAULT_JOB.format(cores=cores):  # before it: its reward networks trained before PPO's
                 runs[row + ", overlap_reward_train=false"] = [f"reward={r}", *o, "algorithm.overlap_reward_train=false"]
             runs[row] = [f"reward={r}", *o]
+            if row == DEFAULT_JOB.format(cores=cores):  # after it: its update on every core
+                runs[row + f", update_threads={cores}"] = [f"reward={r}", *o, f"update_threads={cores}"]
 
     def timed(name: str, overrides: list[str]) -> float:
         rate, seconds = train_run(env, overrides, frames)

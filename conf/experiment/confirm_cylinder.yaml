@@ -1,0 +1,27 @@
+# @package _global_
+# Issue 26's comparison on Fetch lifting a standing cylinder (reward scale 500): the arm the box
+# screen chose (preset=cal_batch_critic, the default job) beside ICM and Disagreement, on one
+# frozen commit, 3 seeds x 1M frames, every job reaching each stage before any goes further.
+# Declared readouts (as confirm_box's): deterministic evaluation success over the last five
+# evaluations (600k-1M), per seed and mean; the claim: the chosen arm lifts (>= 0.5) in >= 2 of
+# 3 seeds with ICM and Disagreement below it in mean success; lift reward per step, grasp and
+# contact over the last 10 % of frames; eval/sampled/success_rate.
+#   python -m empower_rl.analysis.staged confirm_cylinder --root $HOME/runs/confirm_cylinder \
+#       --stages 250000,500000,750000,1000000 --parallel 2 -- logger=csv progress=false
+#   python -m empower_rl.analysis.verdict $HOME/runs/confirm_cylinder --candidates cal_batch_critic \
+#       --baselines icm,disagreement --budget 1000000 --seeds-needed 2
+defaults:
+  - override /env: fetch_cylinder
+collector:
+  total_frames: 1000000
+evaluation:
+  sampled: true
+logger:
+  group: confirm_cylinder   # the W&B group; analysis.plot refuses to mix figures
+hydra:
+  sweep:
+    dir: multirun/confirm_cylinder/${now:%Y-%m-%d_%H-%M-%S}
+  sweeper:
+    params:
+      preset: cal_batch_critic,icm,disagreement
+      seed: range(3)
