@@ -14,7 +14,8 @@ updates_per_frame: 0.25   # optimizer steps per collected frame (update-to-data 
 warmup_frames: 10000      # frames stored before the first update
 reward_update_every: 1    # train the intrinsic-reward networks on every k-th replay sample (reward_train: sample)
 reward_train: sample      # when the reward networks train: sample = on replay samples (750 critic steps of 256
-                          # per 3,000-frame batch, ~half of SAC's time); batch = once on each collected batch,
+                          # per 3,000-frame batch: 88 % of SAC's time with reward=empowerment_icm, 18 frames/s
+                          # on 2 cores, ~half with the paper's reward); batch = once on each collected batch,
                           # as PPO does (3 of 1,000), the samples only evaluated. Every sample's rewards are
                           # recomputed by the current networks either way (docs/offpolicy.md, docs/benchmarks.md)
 loss_impl: lean           # who computes SAC's losses: lean (the same losses of the same parameters and draws
