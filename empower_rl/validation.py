@@ -104,6 +104,11 @@ def validate(cfg: DictConfig) -> None:
     mode = OmegaConf.select(cfg, "logger.mode")
     if mode is not None and mode not in LOGGER_MODES:
         raise ConfigError(f"logger.mode={mode}: choose one of {', '.join(LOGGER_MODES)} (WANDB_MODE wins when set)")
+    if OmegaConf.select(cfg, "algorithm.draw_ahead", default=False) and \
+            OmegaConf.select(cfg, "algorithm.reward_train") != "batch":
+        raise ConfigError(f"algorithm.draw_ahead=true: needs algorithm.reward_train=batch (got "
+                          f"{OmegaConf.select(cfg, 'algorithm.reward_train')}): with sample the reward networks "
+                          "change between samples")
     check_device(cfg.device)
     check_resume(cfg)
 

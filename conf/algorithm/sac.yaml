@@ -18,6 +18,10 @@ reward_train: sample      # when the reward networks train: sample = on replay s
                           # on 2 cores, ~half with the paper's reward); batch = once on each collected batch,
                           # as PPO does (3 of 1,000), the samples only evaluated. Every sample's rewards are
                           # recomputed by the current networks either way (docs/offpolicy.md, docs/benchmarks.md)
+draw_ahead: false         # with reward_train=batch: a batch's replay samples drawn before its steps and their
+                          # rewards recomputed draw_chunk samples per call (the same rewards to float rounding;
+                          # only the order of random draws changes; docs/benchmarks.md)
+draw_chunk: 32            # samples per reward call with draw_ahead
 loss_impl: lean           # who computes SAC's losses: lean (the same losses of the same parameters and draws
                           # as SACLoss, in plain tensors, both Q networks in one batched matmul; equal to
                           # SACLoss to float rounding, tests/test_sac_lean.py; its steps 1.16x faster,

@@ -23,6 +23,13 @@ When the reward networks train (``reward_train``, through the one ``update_rewar
   frames). The samples are then only evaluated; since the networks change between collected
   batches only, each sample's rewards are still those of the current networks.
 
+``draw_ahead`` (with ``"batch"`` only): a collected batch's samples are all drawn before its
+first step, the same way one at a time (``buffer.sample()``); each intrinsic reward (pointwise)
+then runs once on ``draw_chunk`` samples together, and the mix on each sample alone, since its
+switch averages the ICM error over the sample. The rewards are those of one call per sample
+(tests/test_draw_ahead.py); only the order of random draws changes: all of a batch's buffer draws
+come before its SAC steps' action draws.
+
 The seconds each phase took per collected batch are logged as ``perf/sample_s``,
 ``perf/recompute_s``, ``perf/reward_train_s`` and ``perf/policy_update_s`` (the trainer's
 :class:`~empower_rl.timing.Timer`, empower_rl/timing.py, which adds the rest of the batch;
@@ -117,6 +124,8 @@ class ReplayLearner(Algorithm):
         reward_update_every: train the reward networks on every k-th sample (``reward_train="sample"``).
         reward_train: ``"sample"``: on replay samples; ``"batch"``: once on each collected batch
             (module docstring). Rewards are recomputed on every sample either way.
+        draw_ahead: draw a batch's samples before its steps and recompute their rewards in
+            chunks of ``draw_chunk`` samples (``reward_train="batch"`` only: module docstring).
         device: where samples and networks live.
 
     A subclass sets ``self.policy`` and ``self.optimizer`` and implements :meth:`make_buffer`
@@ -127,10 +136,15 @@ class ReplayLearner(Algorithm):
 
     def __init__(self, *, reward=None, env: Mapping[str, Any] | None = None, batch_size: int = 256,
                  updates_per_frame: float = 0.25, warmup_frames: int = 0, reward_update_every: int = 1,
-                 reward_train: RewardTrain = "sample", device: str | torch.device = "cpu") -> None:
+                 reward_train: RewardTrain = "sample", draw_ahead: bool = False, draw_chunk: int = 32,
+                 device: str | torch.device = "cpu") -> None:
         super().__init__(reward=reward, env=env)
         if reward_train not in REWARD_TRAIN:  # the preflight refuses it earlier (validation.check_settings)
             raise ValueError(f"reward_train={reward_train!r}: choose one of {', '.join(REWARD_TRAIN)}")
+        if draw_ahead and reward_train != "batch":
+            raise ConfigError(f"algorithm.draw_ahead=true: needs algorithm.reward_train=batch (got {reward_train}): "
+                              "with sample the reward networks change between samples")
+        self.draw_ahead, self.draw_chunk = bool(draw_ahead), int(draw_chunk)
         self.batch_size, self.updates_per_frame = batch_size, updates_per_frame
         self.warmup_frames, self.reward_update_every = warmup_frames, reward_update_every
         self.reward_train = reward_train
@@ -169,6 +183,24 @@ class ReplayLearner(Algorithm):
             sample = self.recompute(sample)
         return (sample, info) if return_info else sample
 
+    def draw(self, n: int) -> list[TensorDictBase]:
+        """``n`` samples drawn now (``buffer.sample()`` each, as :meth:`sample` does) and their
+        rewards recomputed by the current networks: each intrinsic reward (pointwise) once per
+        ``draw_chunk`` samples, the mix on each sample alone (its switch averages over the sample)."""
+        with self._timer("sample"):
+            drawn = [self.buffer.sample().to(self.device) for _ in range(n)]
+        with self._timer("recompute"):
+            components = getattr(self.reward, "components", None)
+            if components is None:  # no pipeline: each sample's reward is its task reward
+                return [self.recompute(sample) for sample in drawn]
+            out = []
+            for j in range(0, n, self.draw_chunk):
+                group = torch.cat(drawn[j:j + self.draw_chunk])
+                for component in components:
+                    group = component(group)
+                out += [self.reward.mix(sample) for sample in group.split(self.batch_size)]
+        return out
+
     def update(self, batch: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
         """Store ``batch`` ``[num_envs, T]``; then ``updates_per_frame * batch.numel()`` steps,
         each on a fresh sample whose rewards the current networks recompute. The reward
@@ -186,8 +218,9 @@ class ReplayLearner(Algorithm):
         n_updates, self._credit = int(self._credit), self._credit - int(self._credit)
         on_samples = self.reward_train == "sample"
         algo = StepMeans()
+        drawn = self.draw(n_updates) if self.draw_ahead and n_updates else None
         for i in range(n_updates):
-            sample = self.sample()
+            sample = drawn[i] if drawn is not None else self.sample()
             if on_samples and i % self.reward_update_every == 0:
                 with timer("reward_train"):
                     rewards.add(self.update_reward(sample, frames=frames))

@@ -55,6 +55,9 @@ class SAC(ReplayLearner):
         reward_train: when they train: ``"sample"`` (on replay samples) or ``"batch"`` (once
             on each collected batch); rewards are recomputed on every sample either way
             (:class:`~empower_rl.algorithms.replay.ReplayLearner`).
+        draw_ahead, draw_chunk: a batch's samples drawn before its steps, their rewards
+            recomputed ``draw_chunk`` samples at a time (``reward_train="batch"`` only;
+            :class:`~empower_rl.algorithms.replay.ReplayLearner`).
         loss_impl: ``"torchrl"``: ``SACLoss`` computes the losses; ``"lean"``: :meth:`lean_losses`,
             the same losses of the same parameters and random draws without TorchRL's
             bookkeeping (equal to ``SACLoss`` to float rounding, tests/test_sac_lean.py).
@@ -85,12 +88,14 @@ class SAC(ReplayLearner):
         warmup_frames: NonNegativeInt = 10_000,
         reward_update_every: PositiveInt = 1,
         reward_train: RewardTrain = "sample",
+        draw_ahead: bool = False,
+        draw_chunk: PositiveInt = 32,
         loss_impl: LossImpl = "torchrl",
         device: str | torch.device = "cpu",
     ) -> None:
         super().__init__(reward=reward, env=env, batch_size=batch_size, updates_per_frame=updates_per_frame,
                          warmup_frames=warmup_frames, reward_update_every=reward_update_every,
-                         reward_train=reward_train, device=device)
+                         reward_train=reward_train, draw_ahead=draw_ahead, draw_chunk=draw_chunk, device=device)
         keys = list(policy_keys)
         n_in = sum(in_features(observation_spec, keys).values())
         n_act = action_spec.shape[-1]
