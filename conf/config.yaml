@@ -38,10 +38,10 @@ evaluation:               # the deterministic policy: extrinsic return and succe
                           # (docs/results/screen_box.md); false: the deterministic episodes only
 progress: true            # the console progress bar
 update_threads: null      # torch threads of the trainer during the rewards and the update, while the
-                          # collector's workers wait; null: TorchRL's choice for the whole run (cores
-                          # minus workers, at least 1: one thread on 2 cores). 2 on 2 cores: SAC's
-                          # steps 1.25x faster with one job (docs/benchmarks.md); a sweep whose jobs
-                          # share the cores gains nothing
+                          # collector's workers wait; null: as the collector left it (MultiSyncCollector:
+                          # cores minus workers, at least 1: one thread on 2 cores). 2 on 2 cores: SAC 1.41x
+                          # end to end with one job, PPO's default job 1.04x, within noise (docs/benchmarks.md);
+                          # a sweep whose jobs share the cores was not measured (likely no idle core)
 
 hydra:
   job:

@@ -22,13 +22,16 @@ def make_sac(**kwargs) -> SAC:
 
 
 def transitions(n: int, seed: int) -> TensorDict:
+    """Random transitions: 20 % terminated, and 20 % more truncated (done, not terminated:
+    they still bootstrap)."""
     g = torch.Generator().manual_seed(seed)
-    terminated = torch.rand(n, 1, generator=g) < 0.2
+    u = torch.rand(n, 1, generator=g)
+    terminated, done = u < 0.2, u < 0.4
     return TensorDict({
         "observation": torch.randn(n, 10, generator=g), "achieved_goal": torch.randn(n, 3, generator=g),
         "action": torch.rand(n, 4, generator=g) * 2 - 1,
         "next": {"observation": torch.randn(n, 10, generator=g), "achieved_goal": torch.randn(n, 3, generator=g),
-                 "reward": torch.randn(n, 1, generator=g), "terminated": terminated, "done": terminated.clone()},
+                 "reward": torch.randn(n, 1, generator=g), "terminated": terminated, "done": done},
     }, batch_size=[n])
 
 
@@ -42,7 +45,10 @@ def losses_and_grads(sac: SAC, sample: TensorDict, seed: int):
     return {k: v.detach().clone() for k, v in out.items()}, grads
 
 
-def test_lean_losses_and_gradients_are_sacloss_s():
+@pytest.mark.parametrize("loc", [None, 8.0], ids=["fresh", "saturated"])
+def test_lean_losses_and_gradients_are_sacloss_s(loc):
+    """``loc=8``: the actor's mean pushed to where tanh saturates (a policy at its action
+    bounds), where scoring the rounded action instead of its pre-tanh sample goes wrong."""
     lean, ref = make_sac(loss_impl="lean"), make_sac(loss_impl="torchrl")  # the same start (seeded)
     # a temperature and targets away from their start, so every term of each loss is exercised
     with torch.no_grad():
@@ -50,6 +56,9 @@ def test_lean_losses_and_gradients_are_sacloss_s():
             sac.loss.log_alpha.fill_(-0.7)
             for p in sac.loss.target_qvalue_network_params.values(True, True):
                 p.mul_(0.9).add_(0.01)
+            if loc is not None:  # the output layer's bias of the mean half: every loc = +-loc
+                bias = dict(sac.policy.named_parameters())["module.0.module.0.module.4.bias"]
+                bias[:4] = torch.tensor([loc, -loc, loc, -loc])
     sample = transitions(256, seed=1)
     got, got_grads = losses_and_grads(lean, sample, seed=5)
     want, want_grads = losses_and_grads(ref, sample, seed=5)

@@ -136,7 +136,7 @@ class ReplayLearner(Algorithm):
 
     def __init__(self, *, reward=None, env: Mapping[str, Any] | None = None, batch_size: int = 256,
                  updates_per_frame: float = 0.25, warmup_frames: int = 0, reward_update_every: int = 1,
-                 reward_train: RewardTrain = "sample", draw_ahead: bool = False, draw_chunk: int = 32,
+                 reward_train: RewardTrain = "sample", draw_ahead: bool = False, draw_chunk: int = 8,
                  device: str | torch.device = "cpu") -> None:
         super().__init__(reward=reward, env=env)
         if reward_train not in REWARD_TRAIN:  # the preflight refuses it earlier (validation.check_settings)

@@ -18,6 +18,7 @@ from torch import nn
 from torchrl.data import Composite, LazyTensorStorage, TensorDictReplayBuffer, TensorSpec
 from torchrl.modules import MLP, ValueOperator
 from torchrl.objectives import SACLoss, SoftUpdate
+from torchrl.objectives.sac import compute_rsample_log_prob
 
 from empower_rl.algorithms.base import loss_metrics
 from empower_rl.algorithms.replay import FilledRows, ReplayLearner, RewardTrain
@@ -89,7 +90,7 @@ class SAC(ReplayLearner):
         reward_update_every: PositiveInt = 1,
         reward_train: RewardTrain = "sample",
         draw_ahead: bool = False,
-        draw_chunk: PositiveInt = 32,
+        draw_chunk: PositiveInt = 8,
         loss_impl: LossImpl = "torchrl",
         device: str | torch.device = "cpu",
     ) -> None:
@@ -159,14 +160,14 @@ class SAC(ReplayLearner):
                 "alpha": alpha, "entropy": -log_prob.mean()}
 
     def _draw(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """A reparameterized action of the actor at ``obs`` and its log-probability, as the
-        actor's ``TanhNormal`` draws and scores it (``rsample``, then ``log_prob``)."""
+        """A reparameterized action of the actor at ``obs`` and its log-probability, drawn and
+        scored as ``SACLoss`` does (``compute_rsample_log_prob``: the log-probability of the
+        pre-tanh sample itself; ``rsample`` then ``log_prob`` would invert the rounded action,
+        which goes wrong once tanh saturates)."""
         net, head = (m.module for m in self.policy.module[0])
         prob = self.policy.module[-1]
         loc, scale = head(net(obs))
-        dist = prob.distribution_class(loc, scale, **prob.distribution_kwargs)
-        action = dist.rsample()
-        return action, dist.log_prob(action)
+        return compute_rsample_log_prob(prob.distribution_class(loc, scale, **prob.distribution_kwargs))
 
     def _q(self, params: TensorDictBase, x: torch.Tensor) -> torch.Tensor:
         """Both Q networks at ``x`` ``[B, in]``: ``[2, B, 1]``, each linear layer of the MLP as
