@@ -70,6 +70,14 @@ class BatchedEnv(EnvBase):
     its first episode is shorter and the N episode clocks stay apart from then on, instead
     of every env resetting at the same step (issue 26: with synchronized envs the paper's
     per-time-step ICM average flips inside every episode, for all envs at once).
+
+    ``episode_seeds`` (``collector.exact_resume``): env i's start state of its k-th episode is
+    drawn from a generator seeded by (the env's seed, i, k), k counted from the steps it has
+    taken (``steps_done`` before this env was built, for a resumed run), and when every env
+    resets together this process's torch RNG (the collector worker's action sampling) is
+    seeded by (the seed, k). What a batch collects then depends on the seed and its episode
+    index only, not on how many processes came before: a run resumed at a batch boundary
+    collects what the uninterrupted run does. Off: one generator per env for the whole run.
     """
 
     def __init__(
@@ -82,6 +90,8 @@ class BatchedEnv(EnvBase):
         info_keys: Sequence[str] = (),
         threads: int = 1,
         stagger: bool = False,
+        episode_seeds: bool = False,
+        steps_done: int = 0,
         device: str | torch.device = "cpu",
     ):
         check_task(task)
@@ -101,6 +111,9 @@ class BatchedEnv(EnvBase):
         self._pool = ThreadPoolExecutor(len(self._chunks)) if len(self._chunks) > 1 else None
         self.elapsed = np.zeros(num_envs, dtype=np.int64)
         self.stagger = bool(stagger)
+        self.episode_seeds = bool(episode_seeds)
+        self.steps_total = np.full(num_envs, int(steps_done), dtype=np.int64)  # each env's steps, the run's
+        self._seed: int | None = None
         self._clock_rng = np.random.default_rng()
         # the episode constants (rest height, goal), [N, ...], from a first reset of each env
         self.episode: dict[str, np.ndarray] = {}
@@ -159,7 +172,7 @@ class BatchedEnv(EnvBase):
     def _reset_chunk(self, envs, reader) -> None:
         tmpl, datas, r = self.tmpl, self.datas, self.readings
         for i in envs:
-            constants = tmpl.reset_episode(datas[i], self.rngs[i])
+            constants = tmpl.reset_episode(datas[i], self._episode_rng(i) if self.episode_seeds else self.rngs[i])
             for k, v in constants.items():
                 if k not in self.episode:
                     self.episode[k] = np.zeros((self.num_envs, *np.shape(v)))
@@ -172,6 +185,9 @@ class BatchedEnv(EnvBase):
         envs = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask.reshape(-1).cpu().numpy())
         self._run(self._reset_chunk, envs)
         self.elapsed[envs] = 0
+        if self.episode_seeds and len(envs) == self.num_envs and self._seed is not None:
+            # the actions of the batch that starts here: drawn from a stream of (seed, episode)
+            torch.manual_seed(int(np.random.SeedSequence([self._seed, self._episode(0), 1]).generate_state(1)[0]))
         if self.stagger and mask is None:  # the first reset: episode clocks start apart
             self.elapsed[:] = self._clock_rng.integers(0, self.max_episode_steps, self.num_envs)
         out, _ = self._outputs()
@@ -187,6 +203,7 @@ class BatchedEnv(EnvBase):
         action = np.clip(action, self._low, self._high)
         self._run(self._step_chunk, np.arange(self.num_envs), action)
         self.elapsed += 1
+        self.steps_total += 1
         out, reward = self._outputs()
         truncated = torch.from_numpy(self.elapsed >= self.max_episode_steps).reshape(-1, 1)
         out.update({
@@ -197,8 +214,18 @@ class BatchedEnv(EnvBase):
         })
         return out
 
+    def _episode(self, i: int) -> int:
+        """Env i's episode index (``episode_seeds``): its steps so far over the episode length."""
+        return int(self.steps_total[i] // self.max_episode_steps)
+
+    def _episode_rng(self, i: int) -> np.random.Generator:
+        """The start-state generator of env i's current episode (``episode_seeds``)."""
+        entropy = None if self._seed is None else [self._seed, i, self._episode(i)]
+        return np.random.Generator(np.random.PCG64(np.random.SeedSequence(entropy)))
+
     def _set_seed(self, seed: int | None) -> None:
         # as GymWrapper over a SyncVectorEnv: env i gets seed + i, and seeding resets every env
+        self._seed = seed
         self.rngs = [seeding.np_random(None if seed is None else seed + i)[0] for i in range(self.num_envs)]
         self._clock_rng = np.random.default_rng(None if seed is None else [seed, 1])
         self.reset()

@@ -67,13 +67,14 @@ def _gymnasium_env(env_cfg: Mapping[str, Any], num_envs: int, info_keys: list[st
 
 
 def _batched_env(env_cfg: Mapping[str, Any], num_envs: int, info_keys: list[str], device,
-                 stagger: bool = False) -> EnvBase:
+                 stagger: bool = False, *, episode_seeds: bool = False, steps_done: int = 0) -> EnvBase:
     """``num_envs`` MjData of the task's one MjModel behind one ``EnvBase`` (empower_rl.batched)."""
     from empower_rl.batched import BatchedEnv
 
     return BatchedEnv(env_cfg["task"], num_envs, kwargs=env_cfg.get("kwargs") or {},
                       max_episode_steps=env_cfg.get("max_episode_steps"), info_keys=info_keys,
-                      threads=env_cfg.get("threads", 1), stagger=stagger, device=device)
+                      threads=env_cfg.get("threads", 1), stagger=stagger, episode_seeds=episode_seeds,
+                      steps_done=steps_done, device=device)
 
 
 #: what ``env.backend`` accepts, and the function that builds each
@@ -120,6 +121,8 @@ def make_env(
     device: str | torch.device = "cpu",
     seed: int | None = None,
     stagger: bool = False,
+    episode_seeds: bool = False,
+    steps_done: int = 0,
 ) -> TransformedEnv:
     """``num_envs`` copies of ``env_cfg.task`` stepped in this process (one vector env).
 
@@ -130,7 +133,9 @@ def make_env(
 
     ``seed`` seeds the envs and this process's torch RNG: a collector worker builds its envs
     with it, so the policy's action sampling in that worker is reproducible too.
-    ``stagger`` starts the envs' episode clocks apart (the batched backend's ``stagger``).
+    ``stagger`` starts the envs' episode clocks apart (the batched backend's ``stagger``);
+    ``episode_seeds`` and ``steps_done``: each episode seeded by its index (the batched
+    backend's, ``collector.exact_resume``).
     """
     if seed is not None:
         torch.manual_seed(seed)
@@ -138,7 +143,14 @@ def make_env(
 
     check_backend(env_cfg, stagger=stagger)
     build = BACKENDS[env_cfg.get("backend", "gymnasium")]
-    base = build(env_cfg, num_envs, list(env_cfg.get("info_keys", ())), device, stagger)
+    if episode_seeds:
+        if env_cfg.get("backend", "gymnasium") != "batched":
+            raise ValueError(f"collector.exact_resume=true: needs env.backend=batched "
+                             f"(env.backend={env_cfg.get('backend', 'gymnasium')})")
+        base = build(env_cfg, num_envs, list(env_cfg.get("info_keys", ())), device, stagger,
+                     episode_seeds=True, steps_done=steps_done)
+    else:
+        base = build(env_cfg, num_envs, list(env_cfg.get("info_keys", ())), device, stagger)
     # FiniteSteps first: a NaN from the simulator stops the run at the step it appears (guards.py)
     env = TransformedEnv(base, Compose(FiniteSteps(env_cfg["task"]), DoubleToFloat(), StepCounter(), RewardSum()))
     for node in env_cfg.get("transforms") or ():  # env.transforms: the config's own, in order
@@ -159,6 +171,8 @@ def make_collector(
     seed: int,
     device: str | torch.device = "cpu",
     stagger: bool = False,
+    episode_seeds: bool = False,
+    steps_done: int = 0,
 ):
     """The collector layout measured fastest on 2 cores: one worker process per core.
 
@@ -166,15 +180,17 @@ def make_collector(
     ``num_envs / num_workers`` envs (one vector env each, :func:`make_env`); batches come back as
     ``[num_envs, frames_per_batch / num_envs]`` (envs first, then time). ``num_workers == 1``:
     a plain ``Collector`` stepping all envs in this process. ``stagger``: the envs' episode
-    clocks start apart (:func:`make_env`).
+    clocks start apart (:func:`make_env`); ``episode_seeds``, ``steps_done``: each episode
+    seeded by its index, ``steps_done`` steps per env already taken (:func:`make_env`).
     """
+    seeded = {"episode_seeds": True, "steps_done": steps_done} if episode_seeds else {}
     from torchrl.collectors import Collector, MultiSyncCollector
     from torchrl.weight_update import SharedMemWeightSyncScheme
 
     per_worker = num_envs // num_workers
     if num_workers == 1:
         return Collector(
-            make_env(env_cfg, num_envs=num_envs, seed=seed, stagger=stagger),
+            make_env(env_cfg, num_envs=num_envs, seed=seed, stagger=stagger, **seeded),
             policy,
             frames_per_batch=frames_per_batch,
             total_frames=total_frames,
@@ -182,7 +198,7 @@ def make_collector(
             storing_device="cpu",
         )
     return MultiSyncCollector(
-        [functools.partial(make_env, dict(env_cfg), num_envs=per_worker, stagger=stagger)] * num_workers,
+        [functools.partial(make_env, dict(env_cfg), num_envs=per_worker, stagger=stagger, **seeded)] * num_workers,
         policy,
         create_env_kwargs=[{"seed": seed + 1000 * i} for i in range(num_workers)],
         frames_per_batch=frames_per_batch,

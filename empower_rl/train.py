@@ -178,11 +178,15 @@ def start_collector(cfg: DictConfig, env_cfg: dict, algorithm: Algorithm, *, fra
     """The collector of the frames left after ``frames``, its workers started with the stop
     signals ignored (they leave them to this process, empower_rl.stopping)."""
     col = cfg.collector
+    # exact_resume: the seed of the run, each episode seeded by its index (batched.BatchedEnv);
+    # otherwise a resumed collector is seeded anew with seed + frames
+    exact = bool(col.get("exact_resume", False))
     with StopSignals.ignored():
         return make_collector(
             env_cfg, algorithm.policy, num_envs=col.num_envs, num_workers=col.num_workers,
             frames_per_batch=col.frames_per_batch, total_frames=col.total_frames - frames,
-            seed=cfg.seed + frames, device=cfg.device, stagger=bool(col.get("stagger", False)),
+            seed=cfg.seed if exact else cfg.seed + frames, device=cfg.device,
+            stagger=bool(col.get("stagger", False)), episode_seeds=exact, steps_done=frames // col.num_envs,
         )
 
 

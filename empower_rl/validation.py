@@ -31,6 +31,7 @@ LOGGER_MODES = ("offline", "online", "disabled")  # W&B's modes (logger.mode)
 # fails on a numeric setting in conf/ that neither declares a rule for.
 RULES: tuple[tuple[str, Rule], ...] = (
     ("collector.stagger", BOOL),
+    ("collector.exact_resume", BOOL),
     ("collector.*", POSITIVE_INT),
     ("env.num_envs", POSITIVE_INT),
     ("env.max_episode_steps", POSITIVE_INT.or_null()),  # null: the task's own (envs.episode_steps)
@@ -104,6 +105,7 @@ def validate(cfg: DictConfig) -> None:
     mode = OmegaConf.select(cfg, "logger.mode")
     if mode is not None and mode not in LOGGER_MODES:
         raise ConfigError(f"logger.mode={mode}: choose one of {', '.join(LOGGER_MODES)} (WANDB_MODE wins when set)")
+    check_exact_resume(cfg)
     if OmegaConf.select(cfg, "algorithm.draw_ahead", default=False) and \
             OmegaConf.select(cfg, "algorithm.reward_train") != "batch":
         raise ConfigError(f"algorithm.draw_ahead=true: needs algorithm.reward_train=batch (got "
@@ -214,6 +216,26 @@ def check_backend(cfg: DictConfig) -> None:
         refuse(cfg.env, stagger=bool(OmegaConf.select(cfg, "collector.stagger")))
     except ValueError as err:
         raise ConfigError(str(err)) from None
+
+
+def check_exact_resume(cfg: DictConfig) -> None:
+    """``collector.exact_resume`` needs what makes a checkpoint fall between episodes with
+    nothing in flight: the batched backend, episode clocks together, whole episodes per batch."""
+    col = cfg.collector
+    if not col.get("exact_resume", False):
+        return
+    backend = cfg.env.get("backend", "gymnasium")
+    if backend != "batched":
+        raise ConfigError(f"collector.exact_resume=true: needs env.backend=batched (env.backend={backend})")
+    if col.get("stagger", False):
+        raise ConfigError("collector.exact_resume=true: needs collector.stagger=false (staggered episodes are "
+                          "in flight at every checkpoint)")
+    from empower_rl.envs import episode_steps
+
+    steps, per_env = episode_steps(cfg.env), col.frames_per_batch // col.num_envs
+    if per_env % steps:
+        raise ConfigError(f"collector.exact_resume=true: needs whole episodes per batch; collector.frames_per_batch="
+                          f"{col.frames_per_batch} is {per_env} steps per env, episodes are {steps}")
 
 
 def check_episode_steps(cfg: DictConfig) -> None:

@@ -6,3 +6,7 @@ total_frames: 1002000         # 1M frames rounded up to whole batches: 334 of 3,
                               # for 1,000,000 anyway, and said so in a warning at every start)
 stagger: false                # true: the envs' episode clocks start apart (a random first-episode
                               # length each), not all resetting at once (batched backend; issue 26)
+exact_resume: false           # true: each episode's start state and its batch's action sampling seeded by
+                              # (seed, episode index), so a run resumed at a checkpoint collects what the
+                              # uninterrupted run does (batched backend, stagger off, batches of whole
+                              # episodes); false: a resumed collector is seeded anew with seed + frames
