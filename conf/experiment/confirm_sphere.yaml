@@ -14,6 +14,7 @@ defaults:
   - override /env: fetch_sphere
 collector:
   total_frames: 1000000
+  exact_resume: true   # a job resumed at a stage boundary (or after a session ends) is the uninterrupted job
 evaluation:
   sampled: true
 logger:
