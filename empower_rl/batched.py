@@ -7,7 +7,8 @@ observation, ``object_state``, reward and ``info`` entries computed for all N at
 same array functions the gymnasium classes use (:class:`envs.common.BatchedTask`). Resets, actions
 and readings are the task class's own methods applied to each ``MjData``, so the two
 backends agree step for step through resets (``tests/test_batched.py``); each env draws
-from its own generator, seeded ``seed + i`` as gymnasium's ``SyncVectorEnv`` seeds its envs.
+from its own generator, seeded ``seed + i`` as gymnasium's ``SyncVectorEnv`` seeds its envs
+(with ``episode_seeds``, one generator per episode instead: :class:`BatchedEnv`).
 
 The task class is built once, as a template: its model (compiled as the gymnasium class
 compiles it), its constants (initial state, reward settings) and its methods.
@@ -72,12 +73,14 @@ class BatchedEnv(EnvBase):
     per-time-step ICM average flips inside every episode, for all envs at once).
 
     ``episode_seeds`` (``collector.exact_resume``): env i's start state of its k-th episode is
-    drawn from a generator seeded by (the env's seed, i, k), k counted from the steps it has
+    drawn from a generator seeded by (the env's seed, 0, i, k), k counted from the steps it has
     taken (``steps_done`` before this env was built, for a resumed run), and when every env
-    resets together this process's torch RNG (the collector worker's action sampling) is
-    seeded by (the seed, k). What a batch collects then depends on the seed and its episode
-    index only, not on how many processes came before: a run resumed at a batch boundary
-    collects what the uninterrupted run does. Off: one generator per env for the whole run.
+    resets together this process's torch RNG (a collector worker's action sampling) is seeded
+    by (the seed, 1, k). In a collector worker, what a batch collects then depends on the seed
+    and its episode index only: a run resumed at a batch boundary collects what the
+    uninterrupted run does (an in-process collector would reseed the trainer: refused, in
+    validation.check_exact_resume). Episodes of fixed length, ended by ``max_episode_steps``.
+    Off: one generator per env for the whole run.
     """
 
     def __init__(
@@ -187,7 +190,7 @@ class BatchedEnv(EnvBase):
         self.elapsed[envs] = 0
         if self.episode_seeds and len(envs) == self.num_envs and self._seed is not None:
             # the actions of the batch that starts here: drawn from a stream of (seed, episode)
-            torch.manual_seed(int(np.random.SeedSequence([self._seed, self._episode(0), 1]).generate_state(1)[0]))
+            torch.manual_seed(int(np.random.SeedSequence([self._seed, 1, self._episode(0)]).generate_state(1)[0]))
         if self.stagger and mask is None:  # the first reset: episode clocks start apart
             self.elapsed[:] = self._clock_rng.integers(0, self.max_episode_steps, self.num_envs)
         out, _ = self._outputs()
@@ -220,7 +223,7 @@ class BatchedEnv(EnvBase):
 
     def _episode_rng(self, i: int) -> np.random.Generator:
         """The start-state generator of env i's current episode (``episode_seeds``)."""
-        entropy = None if self._seed is None else [self._seed, i, self._episode(i)]
+        entropy = None if self._seed is None else [self._seed, 0, i, self._episode(i)]
         return np.random.Generator(np.random.PCG64(np.random.SeedSequence(entropy)))
 
     def _set_seed(self, seed: int | None) -> None:

@@ -106,11 +106,7 @@ def validate(cfg: DictConfig) -> None:
     if mode is not None and mode not in LOGGER_MODES:
         raise ConfigError(f"logger.mode={mode}: choose one of {', '.join(LOGGER_MODES)} (WANDB_MODE wins when set)")
     check_exact_resume(cfg)
-    if OmegaConf.select(cfg, "algorithm.draw_ahead", default=False) and \
-            OmegaConf.select(cfg, "algorithm.reward_train") != "batch":
-        raise ConfigError(f"algorithm.draw_ahead=true: needs algorithm.reward_train=batch (got "
-                          f"{OmegaConf.select(cfg, 'algorithm.reward_train')}): with sample the reward networks "
-                          "change between samples")
+    check_draw_ahead(cfg)
     check_device(cfg.device)
     check_resume(cfg)
 
@@ -230,12 +226,34 @@ def check_exact_resume(cfg: DictConfig) -> None:
     if col.get("stagger", False):
         raise ConfigError("collector.exact_resume=true: needs collector.stagger=false (staggered episodes are "
                           "in flight at every checkpoint)")
+    if col.num_workers < 2:
+        raise ConfigError(f"collector.exact_resume=true: needs collector.num_workers >= 2 (got {col.num_workers}): "
+                          "an in-process collector's episode seeds would reseed the trainer itself")
+    if str(cfg.device) != "cpu":
+        raise ConfigError(f"collector.exact_resume=true: needs device=cpu (device={cfg.device}): checkpoints keep "
+                          "the CPU generator only")
+    replayed = [k for k, v in settings(cfg.reward, "reward.") if k.endswith(".replay_frames") and v]
+    if replayed:
+        raise ConfigError(f"collector.exact_resume=true: {replayed[0]} > 0 keeps transitions no checkpoint holds")
+    if "buffer_size" in cfg.algorithm and not cfg.get("checkpoint_replay", True):
+        raise ConfigError("collector.exact_resume=true: needs checkpoint_replay=true (a resumed replay buffer "
+                          "would refill from empty)")
     from empower_rl.envs import episode_steps
 
     steps, per_env = episode_steps(cfg.env), col.frames_per_batch // col.num_envs
     if per_env % steps:
         raise ConfigError(f"collector.exact_resume=true: needs whole episodes per batch; collector.frames_per_batch="
                           f"{col.frames_per_batch} is {per_env} steps per env, episodes are {steps}")
+
+
+def check_draw_ahead(cfg: DictConfig) -> None:
+    """``algorithm.draw_ahead`` evaluates a batch's samples with the networks of its start:
+    only right when they train once per collected batch (``reward_train=batch``)."""
+    if OmegaConf.select(cfg, "algorithm.draw_ahead", default=False):
+        schedule = OmegaConf.select(cfg, "algorithm.reward_train")
+        if schedule != "batch":
+            raise ConfigError(f"algorithm.draw_ahead=true: needs algorithm.reward_train=batch (got {schedule}): "
+                              "with sample the reward networks change between samples")
 
 
 def check_episode_steps(cfg: DictConfig) -> None:

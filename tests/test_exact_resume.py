@@ -12,11 +12,23 @@ from empower_rl.train import run
 
 from .conftest import TINY
 
-RUN = (*TINY, "env.backend=batched", "collector.total_frames=300", "evaluation.every_frames=100")
+# a checkpoint only where the stop falls (200), so PPO's reward training runs beside a collection
+RUN = (*TINY, "env.backend=batched", "collector.total_frames=300", "evaluation.every_frames=100",
+       "checkpoint_every_frames=null")
 
 
 def weights(run_dir) -> dict[str, torch.Tensor]:
-    return checkpoint.load(run_dir)["algorithm"]
+    """Every tensor the checkpoint holds: the algorithm's, the reward's, the random state."""
+    saved = checkpoint.load(run_dir)
+    out = {}
+    for part in ("algorithm", "reward", "rng"):
+        flat = saved[part] if isinstance(saved[part], dict) else {"": saved[part]}
+        for key, value in flat.items():
+            if isinstance(value, torch.Tensor):
+                out[f"{part}.{key}"] = value
+            elif isinstance(value, dict):
+                out.update({f"{part}.{key}.{k}": v for k, v in value.items() if isinstance(v, torch.Tensor)})
+    return out
 
 
 def through_a_resume(make_cfg, tmp_path, *overrides: str) -> tuple[dict, dict]:

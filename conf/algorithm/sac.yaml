@@ -19,7 +19,7 @@ reward_train: sample      # when the reward networks train: sample = on replay s
                           # as PPO does (3 of 1,000), the samples only evaluated. Every sample's rewards are
                           # recomputed by the current networks either way (docs/offpolicy.md, docs/benchmarks.md)
 draw_ahead: false         # with reward_train=batch: a batch's replay samples drawn before its steps and their
-                          # rewards recomputed draw_chunk samples per call (the rewards of one call per sample;
+                          # rewards recomputed draw_chunk samples per call (one call's per sample, to float rounding;
                           # only the order of random draws changes; docs/benchmarks.md)
 draw_chunk: 8             # samples per reward call with draw_ahead (8: 1.33x a sample's draw and recompute
                           # on 2 threads, 32 and 128 slower; docs/benchmarks.md)

@@ -14,7 +14,8 @@ defaults:
   - override /env: fetch_cylinder
 collector:
   total_frames: 1000000
-  exact_resume: true   # a job resumed at a stage boundary (or after a session ends) is the uninterrupted job
+  exact_resume: true   # a job resumed at a stage boundary or after a stop trains as the uninterrupted job
+                       # (its evaluations start again: docs/usage.md)
 evaluation:
   sampled: true
 logger:

@@ -26,8 +26,8 @@ When the reward networks train (``reward_train``, through the one ``update_rewar
 ``draw_ahead`` (with ``"batch"`` only): a collected batch's samples are all drawn before its
 first step, the same way one at a time (``buffer.sample()``); each intrinsic reward (pointwise)
 then runs once on ``draw_chunk`` samples together, and the mix on each sample alone, since its
-switch averages the ICM error over the sample. The rewards are those of one call per sample
-(tests/test_draw_ahead.py); only the order of random draws changes: all of a batch's buffer draws
+switch averages the ICM error over the sample. The rewards are those of one call per sample to
+float rounding (bit for bit where written, tests/test_draw_ahead.py); only the order of random draws changes: all of a batch's buffer draws
 come before its SAC steps' action draws.
 
 The seconds each phase took per collected batch are logged as ``perf/sample_s``,
@@ -185,20 +185,23 @@ class ReplayLearner(Algorithm):
 
     def draw(self, n: int) -> list[TensorDictBase]:
         """``n`` samples drawn now (``buffer.sample()`` each, as :meth:`sample` does) and their
-        rewards recomputed by the current networks: each intrinsic reward (pointwise) once per
-        ``draw_chunk`` samples, the mix on each sample alone (its switch averages over the sample)."""
+        rewards recomputed by the current networks: the pipeline's intrinsic rewards (each
+        pointwise: a transition's value reads that transition only) once per ``draw_chunk``
+        samples, its last transform, the mix, on each sample alone (its switch averages over the
+        sample). About 90 MiB for a Fetch batch's 750 samples of 256, on ``device``."""
         with self._timer("sample"):
             drawn = [self.buffer.sample().to(self.device) for _ in range(n)]
         with self._timer("recompute"):
-            components = getattr(self.reward, "components", None)
-            if components is None:  # no pipeline: each sample's reward is its task reward
-                return [self.recompute(sample) for sample in drawn]
+            transforms = list(getattr(self.reward, "transforms", ()))
+            if not transforms or transforms[-1] is not getattr(self.reward, "mix", None):
+                return [self.recompute(sample) for sample in drawn]  # no pipeline, or not one we know
             out = []
             for j in range(0, n, self.draw_chunk):
-                group = torch.cat(drawn[j:j + self.draw_chunk])
-                for component in components:
-                    group = component(group)
-                out += [self.reward.mix(sample) for sample in group.split(self.batch_size)]
+                part = drawn[j:j + self.draw_chunk]
+                group = torch.cat(part)
+                for transform in transforms[:-1]:
+                    group = transform(group)
+                out += [self.reward.mix(sample) for sample in group.split([len(s) for s in part])]
         return out
 
     def update(self, batch: TensorDictBase, *, frames: int = 0) -> dict[str, float]:
