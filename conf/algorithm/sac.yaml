@@ -19,10 +19,10 @@ reward_train: sample      # when the reward networks train: sample = on replay s
                           # as PPO does (3 of 1,000), the samples only evaluated. Every sample's rewards are
                           # recomputed by the current networks either way (docs/offpolicy.md, docs/benchmarks.md)
 draw_ahead: false         # with reward_train=batch: a batch's replay samples drawn before its steps and their
-                          # rewards recomputed draw_chunk samples per call (one call's per sample, to float rounding;
-                          # only the order of random draws changes; docs/benchmarks.md)
-draw_chunk: 8             # samples per reward call with draw_ahead (8: 1.33x a sample's draw and recompute
-                          # on 2 threads, 32 and 128 slower; docs/benchmarks.md)
+                          # rewards recomputed draw_chunk samples per call (one call's per sample, to float
+                          # rounding; only the order of random draws changes). Measured end to end: 0.88x,
+                          # no gain (docs/benchmarks.md)
+draw_chunk: 8             # samples per reward call with draw_ahead (the fastest of 8, 32, 128 alone)
 loss_impl: lean           # who computes SAC's losses: lean (the same losses of the same parameters and draws
                           # as SACLoss, in plain tensors, both Q networks in one batched matmul; equal to
                           # SACLoss to float rounding, tests/test_sac_lean.py; its steps 1.16x faster,
