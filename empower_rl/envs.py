@@ -81,14 +81,16 @@ def _batched_env(env_cfg: Mapping[str, Any], num_envs: int, info_keys: list[str]
 BACKENDS = {"gymnasium": _gymnasium_env, "batched": _batched_env}
 
 
-def check_backend(env_cfg: Mapping[str, Any], *, stagger: bool = False) -> None:
-    """A one-line ``ValueError`` for an ``env.backend`` that does not exist, ``stagger`` on a
-    backend without it, or a task that the batched backend does not step."""
+def check_backend(env_cfg: Mapping[str, Any], *, stagger: bool = False, episode_seeds: bool = False) -> None:
+    """A one-line ``ValueError`` for an ``env.backend`` that does not exist, ``stagger`` or
+    ``episode_seeds`` (``collector.exact_resume``) on a backend without them, or a task that
+    the batched backend does not step."""
     backend = env_cfg.get("backend", "gymnasium")
     if backend not in BACKENDS:
         raise ValueError(f"env.backend={backend}: choose one of {', '.join(BACKENDS)}")
-    if stagger and backend != "batched":
-        raise ValueError(f"collector.stagger=true: needs env.backend=batched (env.backend={backend})")
+    for key, wanted in (("collector.stagger", stagger), ("collector.exact_resume", episode_seeds)):
+        if wanted and backend != "batched":
+            raise ValueError(f"{key}=true: needs env.backend=batched (env.backend={backend})")
     if backend == "batched":
         from empower_rl.batched import check_task
 
@@ -141,16 +143,10 @@ def make_env(
         torch.manual_seed(seed)
     import envs  # noqa: F401  (registers the suite in this process, workers included)
 
-    check_backend(env_cfg, stagger=stagger)
+    check_backend(env_cfg, stagger=stagger, episode_seeds=episode_seeds)
     build = BACKENDS[env_cfg.get("backend", "gymnasium")]
-    if episode_seeds:
-        if env_cfg.get("backend", "gymnasium") != "batched":
-            raise ValueError(f"collector.exact_resume=true: needs env.backend=batched "
-                             f"(env.backend={env_cfg.get('backend', 'gymnasium')})")
-        base = build(env_cfg, num_envs, list(env_cfg.get("info_keys", ())), device, stagger,
-                     episode_seeds=True, steps_done=steps_done)
-    else:
-        base = build(env_cfg, num_envs, list(env_cfg.get("info_keys", ())), device, stagger)
+    seeded = {"episode_seeds": True, "steps_done": steps_done} if episode_seeds else {}  # the batched backend's
+    base = build(env_cfg, num_envs, list(env_cfg.get("info_keys", ())), device, stagger, **seeded)
     # FiniteSteps first: a NaN from the simulator stops the run at the step it appears (guards.py)
     env = TransformedEnv(base, Compose(FiniteSteps(env_cfg["task"]), DoubleToFloat(), StepCounter(), RewardSum()))
     for node in env_cfg.get("transforms") or ():  # env.transforms: the config's own, in order

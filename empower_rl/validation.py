@@ -209,20 +209,20 @@ def check_backend(cfg: DictConfig) -> None:
     from empower_rl.envs import check_backend as refuse
 
     try:
-        refuse(cfg.env, stagger=bool(OmegaConf.select(cfg, "collector.stagger")))
+        refuse(cfg.env, stagger=bool(OmegaConf.select(cfg, "collector.stagger")),
+               episode_seeds=bool(OmegaConf.select(cfg, "collector.exact_resume")))
     except ValueError as err:
         raise ConfigError(str(err)) from None
 
 
 def check_exact_resume(cfg: DictConfig) -> None:
     """``collector.exact_resume`` needs what makes a checkpoint fall between episodes with
-    nothing in flight: the batched backend, episode clocks together, whole episodes per batch."""
+    nothing in flight (episode clocks together, whole episodes per batch) and every state a
+    resume needs in the checkpoint; the batched backend is :func:`check_backend`'s check."""
     col = cfg.collector
     if not col.get("exact_resume", False):
         return
-    backend = cfg.env.get("backend", "gymnasium")
-    if backend != "batched":
-        raise ConfigError(f"collector.exact_resume=true: needs env.backend=batched (env.backend={backend})")
+    # the backend: check_backend's (envs.check_backend)
     if col.get("stagger", False):
         raise ConfigError("collector.exact_resume=true: needs collector.stagger=false (staggered episodes are "
                           "in flight at every checkpoint)")

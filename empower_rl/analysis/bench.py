@@ -235,15 +235,19 @@ def train_section(env: str, frames: int, cores: int,
         f"batched, {cores} workers x 1 thread": ["env.backend=batched", "env.threads=1"],
         f"batched, 1 process x {cores} threads": ["env.backend=batched", "collector.num_workers=1", f"env.threads={cores}"],
     }
+    default = DEFAULT_JOB.format(cores=cores)
     runs: dict[str, list[str]] = {}
     for r in ("none", "empowerment_icm"):
         for name, o in layouts.items():
-            row = f"PPO, reward={r}, {name}"
-            if row == DEFAULT_JOB.format(cores=cores):  # before it: its reward networks trained before PPO's
-                runs[row + ", overlap_reward_train=false"] = [f"reward={r}", *o, "algorithm.overlap_reward_train=false"]
-            runs[row] = [f"reward={r}", *o]
-            if row == DEFAULT_JOB.format(cores=cores):  # after it: its update on every core
-                runs[row + f", update_threads={cores}"] = [f"reward={r}", *o, f"update_threads={cores}"]
+            row, overrides = f"PPO, reward={r}, {name}", [f"reward={r}", *o]
+            if row != default:
+                runs[row] = overrides
+                continue
+            # the default job between its reward networks trained before PPO's epochs (the old
+            # order) and its update on every core
+            runs[row + ", overlap_reward_train=false"] = [*overrides, "algorithm.overlap_reward_train=false"]
+            runs[row] = overrides
+            runs[row + f", update_threads={cores}"] = [*overrides, f"update_threads={cores}"]
 
     def timed(name: str, overrides: list[str]) -> float:
         rate, seconds = train_run(env, overrides, frames)
