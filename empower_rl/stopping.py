@@ -14,6 +14,11 @@ Collector workers are started with these signals ignored (:meth:`StopSignals.ign
 signal sent to the whole job (Slurm signals every process of a step) must not kill the
 workers before the trainer has written its checkpoint. TorchRL's shutdown still ends them
 (it escalates to SIGKILL).
+
+Ctrl-C (SIGINT) stays a prompt stop, but not inside a batch's update: :func:`interrupt_held`
+lets the training loop finish the batch it collected (the update, its frame count, the
+evaluation and the log) before ``KeyboardInterrupt`` is raised, so the checkpoint that follows
+holds whole updates under the frames they trained on. A second Ctrl-C there exits at once.
 """
 
 from __future__ import annotations
@@ -83,3 +88,34 @@ class StopSignals:
         finally:
             for signum, handler in saved.items():
                 signal.signal(signum, handler)
+
+
+@contextlib.contextmanager
+def interrupt_held(on_force: Callable[[int], None] | None = None,
+                   message: str = "finishing this batch, then a checkpoint") -> Iterator[None]:
+    """Hold Ctrl-C (SIGINT) until the block ends, then raise ``KeyboardInterrupt``: the
+    block's work is done whole. A second SIGINT inside the block calls ``on_force`` (which
+    should not return) and exits with 130 at once. Outside the main thread, or where SIGINT
+    is not Python's default handler (ignored, as in a background job, or a launcher's own),
+    nothing is changed."""
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield
+        return
+    received: list[int] = []
+
+    def handle(signum: int, frame) -> None:
+        if received:  # the second Ctrl-C: now
+            if on_force is not None:
+                on_force(signum)
+            os._exit(128 + signum)
+        received.append(signum)
+        print(f"\nSIGINT: {message} (Ctrl-C again to exit at once)", file=sys.stderr, flush=True)
+
+    signal.signal(signal.SIGINT, handle)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if received:
+        raise KeyboardInterrupt

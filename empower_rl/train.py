@@ -45,7 +45,7 @@ from empower_rl.evaluate import Evaluator
 from empower_rl.guards import check_finite
 from empower_rl.keys import EPISODE_REWARD, EXTRINSIC_REWARD, INTRINSIC, INTRINSIC_REWARD
 from empower_rl.logging import RunLogger
-from empower_rl.stopping import StopSignals
+from empower_rl.stopping import StopSignals, interrupt_held
 from empower_rl.timing import Timer, breakdown, pop_phases
 
 
@@ -90,31 +90,34 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
                                                   timer=timer, since=tic)
                 if batch is None:
                     break
-                # -- rewards + update
-                batch, metrics = update(batch.to(cfg.device), reward, algorithm, frames=frames, timer=timer,
-                                        threads=cfg.get("update_threads"))
-                frames += batch.numel()
-                last = frames >= col.total_frames
-                # a checkpoint due (both periods advance)? then what the update deferred is done now
-                save = checkpoint_due.due(frames) | checkpoint_clock.due() or last
-                if save:
-                    metrics.update(settle(algorithm, timer))
-                collector.update_policy_weights_()
-                metrics.update(batch_metrics(batch, env_cfg, tic=tic, collected=collected))
-                # -- evaluate
-                if evaluate is not None and (eval_due.due(frames) or last):
-                    metrics.update(evaluation(evaluate, algorithm.policy, logger, timer=timer, frames=frames,
-                                              videos=run_dir / "videos" if ev.get("video") else None))
-                # -- log
-                timed = pop_phases(metrics)  # the algorithm's phases: logged with the breakdown below
-                logger.log(metrics, step=frames)
-                logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in PROGRESS if k in metrics})
-                # -- checkpoint, after the log: a checkpoint never gets ahead of the logs
-                if save:
-                    saver.save(frames, timer=timer)
-                # the batch's time breakdown, its checkpoint included: one row per phase
-                mark = log_breakdown(logger, metrics, timed, timer, since=mark, frames=frames)
-                tic = time.perf_counter()
+                # Ctrl-C from here waits for the batch's end: a checkpoint holds whole updates
+                # under the frames they trained on (a second Ctrl-C exits at once)
+                with interrupt_held(on_force=force_exit):
+                    # -- rewards + update
+                    batch, metrics = update(batch.to(cfg.device), reward, algorithm, frames=frames, timer=timer,
+                                            threads=cfg.get("update_threads"))
+                    frames += batch.numel()
+                    last = frames >= col.total_frames
+                    # a checkpoint due (both periods advance)? then what the update deferred is done now
+                    save = checkpoint_due.due(frames) | checkpoint_clock.due() or last
+                    if save:
+                        metrics.update(settle(algorithm, timer))
+                    collector.update_policy_weights_()
+                    metrics.update(batch_metrics(batch, env_cfg, tic=tic, collected=collected))
+                    # -- evaluate
+                    if evaluate is not None and (eval_due.due(frames) or last):
+                        metrics.update(evaluation(evaluate, algorithm.policy, logger, timer=timer, frames=frames,
+                                                  videos=run_dir / "videos" if ev.get("video") else None))
+                    # -- log
+                    timed = pop_phases(metrics)  # the algorithm's phases: logged with the breakdown below
+                    logger.log(metrics, step=frames)
+                    logger.advance(batch.numel(), {k.split("/")[-1]: metrics[k] for k in PROGRESS if k in metrics})
+                    # -- checkpoint, after the log: a checkpoint never gets ahead of the logs
+                    if save:
+                        saver.save(frames, timer=timer)
+                    # the batch's time breakdown, its checkpoint included: one row per phase
+                    mark = log_breakdown(logger, metrics, timed, timer, since=mark, frames=frames)
+                    tic = time.perf_counter()
             if late := settle(algorithm, Timer()):  # a stop signal's safe point: the deferred work first
                 logger.log(late, step=frames)
             saver.save(frames)  # the end, or the stop signal's safe point

@@ -82,30 +82,69 @@ def run_dir_weights(make_cfg, run_dir, key):
 
 
 @pytest.mark.slow
-def test_interrupted_run_keeps_a_checkpoint_and_resumes_in_place(make_cfg, tmp_path, monkeypatch):
+def test_ctrl_c_inside_an_update_checkpoints_the_whole_batch_and_resumes_in_place(make_cfg, tmp_path, monkeypatch):
+    """Ctrl-C (a real SIGINT) while the first update runs: the update finishes, the batch is
+    counted and logged, then the run stops with a checkpoint of 100 frames whose weights are
+    the uninterrupted run's after one batch (not an update's weights under frame 0)."""
+    import signal
+
     from empower_rl.algorithms.ppo import PPO
+    from empower_rl.errors import Interrupted
 
     calls = {"n": 0}
     original = PPO.update
 
-    def update_then_interrupt(self, batch, **kwargs):
-        out = original(self, batch, **kwargs)
+    def update_interrupted(self, batch, **kwargs):
         calls["n"] += 1
         if calls["n"] == 1:
-            raise KeyboardInterrupt
-        return out
+            os.kill(os.getpid(), signal.SIGINT)  # delivered inside the update, before its epochs
+        return original(self, batch, **kwargs)
 
-    monkeypatch.setattr(PPO, "update", update_then_interrupt)
+    monkeypatch.setattr(PPO, "update", update_interrupted)
     cfg = make_cfg(*TINY, "collector.total_frames=300", "checkpoint_every_frames=1000")
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(Interrupted, match="interrupted at frame 100"):
         run(cfg, run_dir=tmp_path)
-    assert checkpoint.load(tmp_path)["frames"] == 0  # interrupted inside the first update
+    assert calls["n"] == 1
+    saved = checkpoint.load(tmp_path)
+    assert saved["frames"] == 100
+    assert [s for s, _ in scalars(tmp_path, "loss/policy")] == [100]  # the log holds what the checkpoint counts
     monkeypatch.setattr(PPO, "update", original)
+    run(make_cfg(*TINY, "collector.total_frames=100", "checkpoint_every_frames=1000"), run_dir=tmp_path / "one")
+    one = checkpoint.load(tmp_path / "one")["algorithm"]
+    assert all(torch.equal(saved["algorithm"][k], one[k]) for k in one if isinstance(one[k], torch.Tensor))
     with pytest.raises(ConfigError, match="already holds a run"):  # resume=null: always fresh,
         run(make_cfg(*TINY, "collector.total_frames=300", "resume=null"), run_dir=tmp_path)  # never over it
     run(cfg, run_dir=tmp_path)  # resume=auto (the default) continues the run in its directory
     assert checkpoint.load(tmp_path)["frames"] == 300
     assert [s for s, _ in scalars(tmp_path, "loss/policy")] == [100, 200, 300]
+
+
+def test_ctrl_c_is_held_to_the_end_of_the_block_and_a_second_one_exits_at_once():
+    import signal
+    import textwrap
+
+    from empower_rl.stopping import interrupt_held
+
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with interrupt_held():
+            os.kill(os.getpid(), signal.SIGINT)
+            done.append("after the signal")  # the block goes on
+    assert done == ["after the signal"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    with interrupt_held():  # no signal: nothing raised
+        pass
+    script = textwrap.dedent("""
+        import os, signal, sys
+        from empower_rl.stopping import interrupt_held
+        with interrupt_held(on_force=lambda s: print("forced", s, flush=True)):
+            os.kill(os.getpid(), signal.SIGINT)
+            os.kill(os.getpid(), signal.SIGINT)
+            print("not reached", flush=True)
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 128 + signal.SIGINT
+    assert proc.stdout.split() == ["forced", str(int(signal.SIGINT))]
 
 
 @pytest.mark.slow
