@@ -81,8 +81,20 @@ def run_dir_weights(make_cfg, run_dir, key):
     return checkpoint.load(run_dir)["algorithm"][key]
 
 
+@pytest.fixture
+def terminal_ctrl_c():
+    """SIGINT as in a terminal: Python's default handler, which raises KeyboardInterrupt (a
+    pytest-xdist worker, for one, starts with SIGINT ignored); restored afterwards."""
+    import signal
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 @pytest.mark.slow
-def test_ctrl_c_inside_an_update_checkpoints_the_whole_batch_and_resumes_in_place(make_cfg, tmp_path, monkeypatch):
+def test_ctrl_c_inside_an_update_checkpoints_the_whole_batch_and_resumes_in_place(make_cfg, tmp_path, monkeypatch,
+                                                                                  terminal_ctrl_c):
     """Ctrl-C (a real SIGINT) while the first update runs: the update finishes, the batch is
     counted and logged, then the run stops with a checkpoint of 100 frames whose weights are
     the uninterrupted run's after one batch (not an update's weights under frame 0)."""
@@ -119,7 +131,7 @@ def test_ctrl_c_inside_an_update_checkpoints_the_whole_batch_and_resumes_in_plac
     assert [s for s, _ in scalars(tmp_path, "loss/policy")] == [100, 200, 300]
 
 
-def test_ctrl_c_is_held_to_the_end_of_the_block_and_a_second_one_exits_at_once():
+def test_ctrl_c_is_held_to_the_end_of_the_block_and_a_second_one_exits_at_once(terminal_ctrl_c):
     import signal
     import textwrap
 
@@ -137,6 +149,7 @@ def test_ctrl_c_is_held_to_the_end_of_the_block_and_a_second_one_exits_at_once()
     script = textwrap.dedent("""
         import os, signal, sys
         from empower_rl.stopping import interrupt_held
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal
         with interrupt_held(on_force=lambda s: print("forced", s, flush=True)):
             os.kill(os.getpid(), signal.SIGINT)
             os.kill(os.getpid(), signal.SIGINT)
