@@ -64,8 +64,9 @@ def test_a_misspelt_tier_mark_is_an_error(suite):
 def test_ci_runs_the_default_tier_every_marked_tier_and_the_default_tier_in_a_random_order():
     script = (ROOT / ".ci" / "run").read_text()
     passes = [line.strip() for line in script.splitlines() if line.strip().startswith("python -m pytest")]
-    assert passes == ["python -m pytest --durations=15", f'python -m pytest -m "{MARKED_TIERS}" --durations=15',
-                      "python -m pytest -p randomly --durations=15"]
+    assert passes == ["python -m pytest -n 2 --durations=15",
+                      f'python -m pytest -n 2 -m "{MARKED_TIERS}" --durations=15',
+                      "python -m pytest -n 2 -p randomly --durations=15"]
     readme = (ROOT / "README.md").read_text()
     tests = readme[readme.index("## Tests"):].split("\n## ")[0]
-    assert f'python -m pytest -m "{MARKED_TIERS}"' in tests and all(f"`{tier}`" in tests for tier in TIERS)
+    assert f'python -m pytest -n 2 -m "{MARKED_TIERS}"' in tests and all(f"`{tier}`" in tests for tier in TIERS)
