@@ -95,7 +95,7 @@ collector:
   num_envs: ${env.num_envs}
   num_workers: 2
   frames_per_batch: 3000
-  total_frames: 1500000
+  total_frames: 2000000
   stagger: false
 seed: 1
 device: cpu

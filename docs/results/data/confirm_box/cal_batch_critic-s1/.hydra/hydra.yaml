@@ -118,14 +118,14 @@ hydra:
     - experiment=confirm_box
     - preset=cal_batch_critic
     - seed=1
-    - collector.total_frames=1500000
+    - collector.total_frames=2000000
     - logger=csv
     - progress=false
     - resume=/root/runs/confirm_box/cal_batch_critic-s1
   job:
     name: train
     chdir: null
-    override_dirname: collector.total_frames=1500000,experiment=confirm_box,logger=csv,preset=cal_batch_critic,progress=false,resume=/root/runs/confirm_box/cal_batch_critic-s1,seed=1
+    override_dirname: collector.total_frames=2000000,experiment=confirm_box,logger=csv,preset=cal_batch_critic,progress=false,resume=/root/runs/confirm_box/cal_batch_critic-s1,seed=1
     id: ???
     num: ???
     config_name: config

@@ -1,7 +1,7 @@
 - experiment=confirm_box
 - preset=disagreement
 - seed=1
-- collector.total_frames=1500000
+- collector.total_frames=2000000
 - logger=csv
 - progress=false
 - resume=/root/runs/confirm_box/disagreement-s1

@@ -118,14 +118,14 @@ hydra:
     - experiment=confirm_box
     - preset=icm
     - seed=1
-    - collector.total_frames=1500000
+    - collector.total_frames=2000000
     - logger=csv
     - progress=false
     - resume=/root/runs/confirm_box/icm-s1
   job:
     name: train
     chdir: null
-    override_dirname: collector.total_frames=1500000,experiment=confirm_box,logger=csv,preset=icm,progress=false,resume=/root/runs/confirm_box/icm-s1,seed=1
+    override_dirname: collector.total_frames=2000000,experiment=confirm_box,logger=csv,preset=icm,progress=false,resume=/root/runs/confirm_box/icm-s1,seed=1
     id: ???
     num: ???
     config_name: config
