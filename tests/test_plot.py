@@ -20,16 +20,18 @@ FRAMES = (100, 200, 300, 400)
 
 def make_run(path: Path, metrics: dict[str, list[float] | list[tuple[int, float]]], *, reward: str = "icm",
              seed: int = 0, group: str | None = "fig3a_box", env: str = "fetch_box", algorithm: str = "ppo",
-             method: str | None = None, logger: str = "csv", experiment: str | None = None) -> Path:
+             method: str | None = None, logger: str = "csv", experiment: str | None = None,
+             config: dict | None = None) -> Path:
     """A run directory as train.py leaves it: CSV scalars and a minimal .hydra/ (choices in
-    Hydra's order: the defaults list read backwards)."""
+    Hydra's order: the defaults list read backwards; ``config``: more of its config.yaml)."""
     for name, rows in metrics.items():
         rows = rows if isinstance(rows[0], tuple) else list(zip(FRAMES, rows))
         csv = path / "csv" / "scalars" / f"{name}.csv"
         csv.parent.mkdir(parents=True, exist_ok=True)
         csv.write_text("".join(f"{step},{value}\n" for step, value in rows))
     (path / ".hydra").mkdir(parents=True)
-    OmegaConf.save({"seed": seed, "env": {"name": env}, "logger": {"group": group}}, path / ".hydra" / "config.yaml")
+    OmegaConf.save({"seed": seed, "env": {"name": env}, "logger": {"group": group}, **(config or {})},
+                   path / ".hydra" / "config.yaml")
     choices = {"experiment": experiment or group, "method": method, "logger": logger, "env": env, "reward": reward,
                "algorithm": algorithm, "hydra/launcher": "basic"}
     OmegaConf.save({"hydra": {"runtime": {"choices": choices},
@@ -292,3 +294,24 @@ def test_tables_give_the_mean_of_the_last_five_evaluations(tmp_path):
     col = next(line for line in per_run.splitlines() if line.startswith("| method |")).split(" | ").index(
         "eval/success_rate (last 5)")
     assert [r[col] for r in runs] == ["0.4", "0.3"]
+
+
+def test_the_last_five_evaluations_are_the_scheduled_ones_not_a_stage_end_s(tmp_path):
+    """A staged job (stages at 250k of a 100k schedule, 3,000-frame batches) has the evaluations
+    its stage ends added at 252k and 750k; the uninterrupted run has none there. The last five
+    are 600k-1M's as declared (not 702k-1M's), and a read at the stage itself keeps its end."""
+    from empower_rl.analysis import verdict
+
+    frames = [102_000, 201_000, 252_000, 300_000, 402_000, 501_000, 600_000, 702_000, 750_000, 801_000, 900_000,
+              1_002_000]
+    values = [0.0, 0.0, 0.9, 0.0, 0.0, 0.0, 0.2, 0.4, 1.0, 0.6, 0.8, 1.0]
+    config = {"evaluation": {"every_frames": 100_000}, "collector": {"frames_per_batch": 3000}}
+    run = make_run(tmp_path / "staged" / "0", {"reward/extrinsic": [0.0] * 4,
+                                               "eval/success_rate": list(zip(frames, values))}, config=config)
+    loaded = Run.load(run)
+    assert plot.last_evals(loaded) == pytest.approx((0.2 + 0.4 + 0.6 + 0.8 + 1.0) / 5)
+    assert verdict.tail_mean(loaded, plot.EVAL, 1_002_000, last=5) == pytest.approx(0.6)
+    assert plot.last_evals(loaded, max_frames=252_000) == pytest.approx(0.3)  # the stage's own end: 0, 0, 0.9
+    assert list(plot.scheduled(loaded, plot.EVAL)[0]) == [f for f in frames if f not in (252_000, 750_000)]
+    plain = Run.load(make_run(tmp_path / "plain" / "0", {"eval/success_rate": list(zip(frames, values))}))
+    assert plot.last_evals(plain) == pytest.approx((0.4 + 1.0 + 0.6 + 0.8 + 1.0) / 5)  # no schedule known: all

@@ -220,9 +220,26 @@ def last_tenth(c: Curve) -> np.ndarray:
     return c.seeds[:, c.frames >= 0.9 * c.frames[-1]].mean(axis=1)
 
 
+def scheduled(run: Run, metric: str = EVAL, max_frames: float | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+    """A run's evaluations of ``metric`` (``series``) on its schedule: those at the first batch
+    end at or past each multiple of ``evaluation.every_frames``, and its last one (by
+    ``max_frames``). What goes: the evaluation a job's end adds off the schedule, which a job
+    stopped at a stage of ``analysis.staged`` and resumed has where the uninterrupted run has
+    none (a stage ending at 250k of a 100k schedule: 252k), so the last five read the same
+    evaluations as the uninterrupted run's. A run without the two settings keeps them all."""
+    s = series(run, metric, max_frames)
+    every, batch = run.select("evaluation.every_frames"), run.select("collector.frames_per_batch")
+    if s is None or not every or not batch:
+        return s
+    frames, values = s
+    keep = frames % int(every) < int(batch)
+    keep[-1] = True
+    return frames[keep], values[keep]
+
+
 def last_evals(run: Run, max_frames: float | None = None, n: int = LAST_EVALS) -> float:
-    """The mean of a run's last ``n`` logged ``eval/success_rate`` values (NaN without any)."""
-    s = series(run, EVAL, max_frames)
+    """The mean of a run's last ``n`` scheduled ``eval/success_rate`` values (NaN without any)."""
+    s = scheduled(run, EVAL, max_frames)
     return float("nan") if s is None else float(s[1][-n:].mean())
 
 

@@ -58,9 +58,10 @@ class Seed:
 
 
 def tail_mean(run: Run, metric: str, max_frames: float | None, *, last: int | None = None) -> float:
-    """A run's mean of ``metric`` over its last ``last`` logged values, or over its last 10 % of
-    frames when ``last`` is None; NaN when it never logged it."""
-    s = plot.series(run, metric, max_frames)
+    """A run's mean of ``metric`` over its last ``last`` scheduled evaluations
+    (``plot.scheduled``), or over its last 10 % of frames when ``last`` is None; NaN when it
+    never logged it."""
+    s = plot.scheduled(run, metric, max_frames) if last else plot.series(run, metric, max_frames)
     if s is None:
         return float("nan")
     frames, values = s
