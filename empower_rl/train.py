@@ -81,6 +81,9 @@ def _run(cfg: DictConfig, run_dir: Path) -> dict[str, float]:
             collector = force_exit.collector = start_collector(cfg, env_cfg, algorithm, frames=frames)
             evaluate = (Evaluator(env_cfg, episodes=ev.episodes, seed=cfg.seed + 1, sampled=ev.get("sampled", True))
                         if ev.every_frames else None)
+            if evaluate is not None and col.get("exact_resume", False):
+                # the uninterrupted run's next start states: its evaluations so far, not this process's
+                evaluate.calls = scheduled_evaluations(frames, every=ev.every_frames, batch=col.frames_per_batch)
             logger.open_progress()  # after the workers started: one bar, not broken by their start-up
             batches = iter(collector)
             while signals.received is None:
@@ -428,6 +431,14 @@ def dead_worker(err: Exception, collector, wait_s: float = 30.0) -> str | None:
 
 
 # -- the triggers ------------------------------------------------------------------------
+
+
+def scheduled_evaluations(frames: int, *, every: int, batch: int) -> int:
+    """How many evaluations an uninterrupted run has made by ``frames`` (a batch end): one at
+    each batch end that passes a multiple of ``every`` (:class:`Every`). A job's own end off
+    that schedule (a stage of ``analysis.staged``) adds one that the uninterrupted run has not."""
+    due = Every(every, 0)
+    return sum(due.due(end) for end in range(batch, frames + 1, batch))
 
 
 class Every:

@@ -32,21 +32,39 @@ def weights(run_dir) -> dict[str, torch.Tensor]:
 
 
 def through_a_resume(make_cfg, tmp_path, *overrides: str) -> tuple[dict, dict]:
-    """The same tiny run (3 batches) uninterrupted, and stopped after 2 then resumed."""
-    whole, part = tmp_path / "whole", tmp_path / "part"
-    run(make_cfg(*RUN, *overrides), run_dir=whole)
-    run(make_cfg(*RUN, *overrides, "collector.total_frames=200"), run_dir=part)
-    run(make_cfg(*RUN, *overrides, f"resume={part}"), run_dir=part)
-    return weights(whole), weights(part)
+    """The same tiny run (3 batches) uninterrupted, and stopped after 2 then resumed: the
+    checkpoints' tensors, and under ``"eval"`` each evaluation's call index (its start states:
+    the evaluator seeds them by it; a tiny run's returns are all 0, so they say nothing)."""
+    from empower_rl.evaluate import Evaluator
+
+    whole, part, calls = tmp_path / "whole", tmp_path / "part", []
+    score = Evaluator.__call__
+
+    def recorded(self, policy):
+        calls.append(self.calls)
+        return score(self, policy)
+
+    Evaluator.__call__ = recorded
+    try:
+        run(make_cfg(*RUN, *overrides), run_dir=whole)
+        whole_calls, calls[:] = list(calls), []
+        run(make_cfg(*RUN, *overrides, "collector.total_frames=200"), run_dir=part)
+        run(make_cfg(*RUN, *overrides, f"resume={part}"), run_dir=part)
+    finally:
+        Evaluator.__call__ = score
+    return {**weights(whole), "eval": whole_calls}, {**weights(part), "eval": list(calls)}
 
 
-@pytest.mark.slow  # four tiny runs, ~40 s
+@pytest.mark.slow  # six tiny runs, ~60 s
 def test_a_resumed_run_is_the_uninterrupted_run_with_exact_resume_and_another_sample_without(make_cfg, tmp_path):
     whole, resumed = through_a_resume(make_cfg, tmp_path / "exact", "collector.exact_resume=true")
     assert whole.keys() == resumed.keys()
     for key in whole:
         if isinstance(whole[key], torch.Tensor):
             assert torch.equal(whole[key], resumed[key]), key
+    # the resumed run's evaluation at 300 plays the uninterrupted run's start states (its third
+    # evaluation's), not its first again
+    assert whole["eval"] == resumed["eval"] == [0, 1, 2]
     whole, resumed = through_a_resume(make_cfg, tmp_path / "today")  # the default: seeded anew at the resume
     assert any(isinstance(whole[k], torch.Tensor) and whole[k].is_floating_point()
                and not torch.equal(whole[k], resumed[k]) for k in whole)
@@ -73,3 +91,14 @@ def test_episode_seeds_give_each_env_and_episode_its_own_start_and_the_same_agai
     assert torch.equal(starts(0)[1], second)  # the same run again
     assert torch.equal(starts(0, steps_done=5, episodes=1)[0], second)  # built after one episode: its second
     assert not torch.equal(starts(1000)[0], first)  # another worker's seed
+
+
+def test_scheduled_evaluations_count_the_uninterrupted_runs_not_a_stage_ends():
+    from empower_rl.train import scheduled_evaluations
+
+    # 100k schedule, 3,000-frame batches: at 102k, 201k, 300k, ...; a stage end at 252k is not one
+    assert scheduled_evaluations(252_000, every=100_000, batch=3000) == 2
+    assert scheduled_evaluations(750_000, every=100_000, batch=3000) == 7
+    assert scheduled_evaluations(1_002_000, every=100_000, batch=3000) == 10
+    assert scheduled_evaluations(0, every=100_000, batch=3000) == 0
+    assert scheduled_evaluations(900, every=100, batch=300) == 3  # a batch passing several multiples: one
