@@ -15,7 +15,7 @@ defaults:
 collector:
   total_frames: 1000000
   exact_resume: true   # a job resumed at a stage boundary or after a stop trains as the uninterrupted job
-                       # (its evaluations start again: docs/usage.md)
+                       # (its evaluations too, since 662ff6b: docs/usage.md)
 evaluation:
   sampled: true
 logger:
