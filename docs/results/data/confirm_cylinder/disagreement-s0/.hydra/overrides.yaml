@@ -1,0 +1,7 @@
+- experiment=confirm_cylinder
+- preset=disagreement
+- seed=0
+- collector.total_frames=500000
+- logger=csv
+- progress=false
+- resume=/root/runs/confirm_cylinder/disagreement-s0

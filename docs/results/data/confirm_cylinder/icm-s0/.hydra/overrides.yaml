@@ -1,0 +1,7 @@
+- experiment=confirm_cylinder
+- preset=icm
+- seed=0
+- collector.total_frames=750000
+- logger=csv
+- progress=false
+- resume=/root/runs/confirm_cylinder/icm-s0
