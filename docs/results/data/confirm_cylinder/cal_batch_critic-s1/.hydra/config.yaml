@@ -98,7 +98,7 @@ collector:
   num_envs: ${env.num_envs}
   num_workers: 2
   frames_per_batch: 3000
-  total_frames: 750000
+  total_frames: 1000000
   stagger: false
   exact_resume: true
 seed: 1

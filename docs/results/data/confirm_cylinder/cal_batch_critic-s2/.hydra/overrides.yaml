@@ -1,7 +1,7 @@
 - experiment=confirm_cylinder
 - preset=cal_batch_critic
 - seed=2
-- collector.total_frames=750000
+- collector.total_frames=1000000
 - logger=csv
 - progress=false
 - resume=/root/runs/confirm_cylinder/cal_batch_critic-s2

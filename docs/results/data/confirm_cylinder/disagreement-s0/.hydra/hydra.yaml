@@ -118,14 +118,14 @@ hydra:
     - experiment=confirm_cylinder
     - preset=disagreement
     - seed=0
-    - collector.total_frames=750000
+    - collector.total_frames=1000000
     - logger=csv
     - progress=false
     - resume=/root/runs/confirm_cylinder/disagreement-s0
   job:
     name: train
     chdir: null
-    override_dirname: collector.total_frames=750000,experiment=confirm_cylinder,logger=csv,preset=disagreement,progress=false,resume=/root/runs/confirm_cylinder/disagreement-s0,seed=0
+    override_dirname: collector.total_frames=1000000,experiment=confirm_cylinder,logger=csv,preset=disagreement,progress=false,resume=/root/runs/confirm_cylinder/disagreement-s0,seed=0
     id: ???
     num: ???
     config_name: config

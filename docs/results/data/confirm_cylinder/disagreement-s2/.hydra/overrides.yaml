@@ -1,7 +1,7 @@
 - experiment=confirm_cylinder
 - preset=disagreement
 - seed=2
-- collector.total_frames=750000
+- collector.total_frames=1000000
 - logger=csv
 - progress=false
 - resume=/root/runs/confirm_cylinder/disagreement-s2

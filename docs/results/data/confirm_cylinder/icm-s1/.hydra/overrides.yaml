@@ -1,7 +1,7 @@
 - experiment=confirm_cylinder
 - preset=icm
 - seed=1
-- collector.total_frames=750000
+- collector.total_frames=1000000
 - logger=csv
 - progress=false
 - resume=/root/runs/confirm_cylinder/icm-s1

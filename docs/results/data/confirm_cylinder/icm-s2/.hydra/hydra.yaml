@@ -118,14 +118,14 @@ hydra:
     - experiment=confirm_cylinder
     - preset=icm
     - seed=2
-    - collector.total_frames=750000
+    - collector.total_frames=1000000
     - logger=csv
     - progress=false
     - resume=/root/runs/confirm_cylinder/icm-s2
   job:
     name: train
     chdir: null
-    override_dirname: collector.total_frames=750000,experiment=confirm_cylinder,logger=csv,preset=icm,progress=false,resume=/root/runs/confirm_cylinder/icm-s2,seed=2
+    override_dirname: collector.total_frames=1000000,experiment=confirm_cylinder,logger=csv,preset=icm,progress=false,resume=/root/runs/confirm_cylinder/icm-s2,seed=2
     id: ???
     num: ???
     config_name: config
